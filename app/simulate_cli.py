@@ -119,6 +119,14 @@ def simulate(
             raise SpecFileError(f"{checkpoint}: was written for another SPEC: {error}") from error
         checkpoint.write_text(json.dumps(state), encoding="utf-8")
         records = [json.loads(line) for line in history_path.read_text().splitlines() if line]
+        if records:
+            # the stop rules were checked again on the last update's wheels: its record says
+            # what they decide now (a stop lifted, or a new rule that fires there)
+            resumed = LifecycleState.from_dict(state["loop"])
+            records[-1] |= {"stop_reason": resumed.stop_reason, "stop_wheel": resumed.stop_wheel}
+            history_path.write_text(
+                "".join(json.dumps(record) + "\n" for record in records), encoding="utf-8"
+            )
     else:
         state = runner.initial_state(spec)
         records = []

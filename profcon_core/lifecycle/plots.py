@@ -52,7 +52,7 @@ def profile_evolution_png(
     top.set_ylabel("z, radial [mm]")
     top.set_title(title or "Wheel profile evolution")
     top.grid(True, lw=0.3)
-    if len(snapshots) <= 12:
+    if 0 < len(snapshots) <= 12:  # none: a resumed run whose snapshots were not kept
         top.legend(fontsize=7, ncols=2)
     bottom.set_xlabel("y, lateral from the tread datum [mm]")
     bottom.set_ylabel("cumulative wear depth [mm]")

@@ -66,6 +66,26 @@ def test_resume_continues_from_the_checkpoint(quick_run: Path, tmp_path: Path) -
     assert summary["stop_reason"] == "max_iterations" and summary["iterations"] == 4
     rows = list(csv.DictReader(io.StringIO((out / "history.csv").read_text())))
     assert [int(r["iteration"]) for r in rows[::8]] == [1, 2, 3, 4]
+    records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
+    # the old cap no longer stops the third update: only the last record names a stop
+    assert [r["stop_reason"] for r in records] == [None, None, None, "max_iterations"]
+
+
+def test_a_tighter_rule_on_resume_is_recorded(quick_run: Path, tmp_path: Path) -> None:
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in ("state.json", "history.jsonl"):
+        (out / name).write_text((quick_run / name).read_text())
+    last = json.loads((quick_run / "history.jsonl").read_text().splitlines()[-1])
+    spec["stop"]["max_mileage_km"] = last["mileage_km"]  # reached by the stored third update
+    capped = tmp_path / "capped.json"
+    capped.write_text(json.dumps(spec))
+    result = runner.invoke(cli, ["simulate", str(capped), "--out", str(out), "--resume", "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "stopped: max_mileage after 3 updates" in result.output
+    records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
+    assert len(records) == 3 and records[-1]["stop_reason"] == "max_mileage"
 
 
 def test_bad_json_names_the_file_and_line(tmp_path: Path) -> None:

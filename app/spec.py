@@ -725,7 +725,10 @@ class UpdateRule(_Strict):
         default=0.1,
         gt=0.0,
         le=1.0,
-        description="Maximum cumulative wear depth between two profile updates [mm].",
+        description=(
+            "Maximum cumulative wear depth between two profile updates, as the update "
+            "removes it (after the moving average and the smoothing spline) [mm]."
+        ),
     )
     moving_average_mm: FiniteFloat = Field(
         default=2.0,

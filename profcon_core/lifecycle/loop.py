@@ -2,10 +2,11 @@
 
 One :func:`step` runs the mission once on the current profiles (through a
 :class:`MissionModel`: contact tables, dynamics, FASTSIM and the wear law), scales the mission's
-wear by the integer ``n`` that brings the deepest wear to the update threshold, updates every
-wheel's profile (through a :class:`ProfileUpdater`: moving average, displacement along the
-normal, smoothing), measures the flange parameters and applies the stop rules. The orchestration
-lives here; the physics is injected, so the wiring is tested with fakes (pvlib's practice).
+wear by the integer ``n`` that brings the deepest wear the update removes to the update
+threshold, updates every wheel's profile (through a :class:`ProfileUpdater`: moving average,
+displacement along the normal, smoothing), measures the flange parameters and applies the stop
+rules. The orchestration lives here; the physics is injected, so the wiring is tested with
+fakes (pvlib's practice).
 
 References
 ----------
@@ -88,7 +89,16 @@ class MissionModel(Protocol):
 
 
 class ProfileUpdater(Protocol):
-    """Applies a wear-depth increment to a profile (smoothing it first)."""
+    """Applies a wear-depth increment to a profile (smoothing it first).
+
+    The depth removed must be positively homogeneous in the increment (``removed_depth(p,
+    n·δ) = n·removed_depth(p, δ)`` for ``n > 0``), as a moving average and a smoothing spline
+    are: the loop sizes ``n`` on the depth one mission would remove.
+    """
+
+    def removed_depth(self, points_mm: FloatArray, increment_mm: FloatArray) -> FloatArray:
+        """Return the depth the update would remove at each point for ``increment_mm`` [mm]."""
+        ...
 
     def __call__(
         self, points_mm: FloatArray, increment_mm: FloatArray
@@ -126,7 +136,8 @@ class UpdateRule:
     Attributes
     ----------
     threshold_mm : float
-        Maximum wear depth added between two updates [2]_ §4.4. [mm]
+        Maximum wear depth added between two updates [2]_ §4.4, as the update removes it
+        (after the moving average and the smoothing). [mm]
     average_groups : sequence of tuple of str
         Groups of wheels whose mission wear is averaged before the update (e.g. the left and
         right wheels of a wheelset on a mission run in both curve directions). Empty: every
@@ -334,9 +345,8 @@ def step(
         if not np.all(np.isfinite(depth)) or np.any(depth < 0.0):
             raise LifecycleDivergence(f"wheel {name!r}: mission wear depth is not finite and >= 0")
     _check_clipped(wear, state.iteration + 1)
-    max_depth = max((float(d.max(initial=0.0)) for d in depths.values()), default=0.0)
     iteration = state.iteration + 1
-    if max_depth <= 0.0:
+    if not any(np.any(d > 0.0) for d in depths.values()):
         stopped = LifecycleState(
             iteration=state.iteration,
             mileage_km=state.mileage_km,
@@ -347,6 +357,19 @@ def step(
         )
         return stopped, IterationRecord(
             iteration, state.mileage_km, 0, (), clock() - started, "no_wear"
+        )
+    # The threshold bounds what the update removes, not the raw deposit: a narrow spike of the
+    # deposit (a brief two-point or flange-tip contact) that the smoothing spreads out would
+    # otherwise set n, and n would swing with it from one iteration to the next.
+    removable = [
+        float(update.removed_depth(wheel.points_mm, depths[wheel.name]).max(initial=0.0))
+        for wheel in state.wheels
+        if wheel.name in depths
+    ]
+    max_depth = max(removable, default=0.0)
+    if not (math.isfinite(max_depth) and max_depth > 0.0):
+        raise LifecycleDivergence(
+            f"the update would remove {max_depth!r} mm of the mission's wear: not finite and > 0"
         )
     n = scale_factor(max_depth, update_rule.threshold_mm)
     remaining_km = stop_rules.max_mileage_km - state.mileage_km

@@ -43,10 +43,11 @@ from profcon_core.units import STANDARD_GRAVITY_M_PER_S2
 from profcon_core.vehicle import VehicleParameters, vehicle_preset
 from profcon_core.wear.law import R8T_ON_UIC60_900A, RegimeWearLaw, WearRegime
 
-STATE_FORMAT = "profcon-lifecycle/2"
+STATE_FORMAT = "profcon-lifecycle/3"
 """Tag of the state documents of this module. Raised whenever a change alters what an
 iteration computes, so that a checkpoint is never continued under other physics: /2 is the
-triangular moving average and the single multi-Hertz approach solver (session 4)."""
+triangular moving average and the single multi-Hertz approach solver (session 4), /3 the
+update threshold on the depth the update removes (session 5)."""
 
 CONICITY_AMPLITUDE_MM = 3.0
 """Amplitude at which the equivalent conicity is recorded (EN 15302 practice). [mm]"""

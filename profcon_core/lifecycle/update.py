@@ -140,6 +140,24 @@ class SmoothingUpdater:
         # wear only removes material: the filters' small undershoots must not add any
         return np.maximum(smoothed, 0.0)
 
+    def removed_depth(self, points_mm: FloatArray, increment_mm: FloatArray) -> FloatArray:
+        """Return the depth :meth:`__call__` would remove at each point (no update). [mm]
+
+        Positively homogeneous in ``increment_mm`` (the filters are linear and the clip at 0
+        commutes with a positive factor), so the loop can size the update on one mission.
+        """
+        increment = np.asarray(increment_mm, dtype=np.float64)
+        if not np.any(increment != 0.0):
+            return np.zeros_like(increment)
+        return self.smooth(self._current(points_mm).knots_mm, increment)
+
+    @staticmethod
+    def _current(points_mm: FloatArray) -> Profile:
+        try:
+            return Profile(points_mm, kind="wheel", source="current worn profile")
+        except ProfileError as error:
+            raise LifecycleDivergence(f"the current profile is not valid: {error}") from error
+
     def __call__(
         self, points_mm: FloatArray, increment_mm: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
@@ -161,10 +179,7 @@ class SmoothingUpdater:
         increment = np.asarray(increment_mm, dtype=np.float64)
         if not np.any(increment != 0.0):
             return np.array(points_mm, dtype=np.float64), np.zeros_like(increment)
-        try:
-            profile = Profile(points_mm, kind="wheel", source="current worn profile")
-        except ProfileError as error:
-            raise LifecycleDivergence(f"the current profile is not valid: {error}") from error
+        profile = self._current(points_mm)
         s = profile.knots_mm
         depth = self.smooth(s, increment)
         # Profile.normals point to +z, towards larger radius: material is removed the other way

@@ -56,10 +56,23 @@ class FakeMission:
         return MissionWear(MISSION_KM, wheels)
 
 
-def fake_update(points: np.ndarray, increment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    new = points.copy()
-    new[:, 1] -= increment
-    return new, increment
+class FakeUpdate:
+    """Removes ``removed_share`` of the increment, straight down (a stand-in for the smoothing)."""
+
+    def __init__(self, removed_share: float = 1.0) -> None:
+        self.removed_share = removed_share
+
+    def removed_depth(self, points: np.ndarray, increment: np.ndarray) -> np.ndarray:
+        return self.removed_share * increment
+
+    def __call__(self, points: np.ndarray, increment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        removed = self.removed_depth(points, increment)
+        new = points.copy()
+        new[:, 1] -= removed
+        return new, removed
+
+
+fake_update = FakeUpdate()
 
 
 def fake_measure(wheel: WheelState) -> WheelMetrics:
@@ -115,6 +128,31 @@ def test_one_step_scales_the_mission_to_the_threshold() -> None:
     # masses are per iteration: n times the mission's
     assert record.wheels[0].mass_mild_g == pytest.approx(record.n * 1.0)
     assert mission.calls == 1
+
+
+def test_the_threshold_bounds_the_depth_the_update_removes() -> None:
+    # Braghin et al. (2006) §4.4: the profile is updated when the maximum cumulative wear
+    # depth reaches the threshold; the cumulative depth is what the (smoothing) update removes,
+    # so an update that spreads a mission's peak to a quarter of it earns four times the n
+    mission = FakeMission(peak_mm=0.003)
+    raw = step(
+        _new_state(),
+        mission=mission,
+        update=FakeUpdate(1.0),
+        measure=fake_measure,
+        update_rule=UpdateRule(),
+        stop_rules=StopRules(),
+        clock=lambda: 0.0,
+    )[1]
+    spread = step(
+        _new_state(), mission=mission, update=FakeUpdate(0.25), measure=fake_measure,
+        update_rule=UpdateRule(), stop_rules=StopRules(), clock=lambda: 0.0,
+    )[1]  # fmt: skip
+    peak_removed = max(r.max_depth_mm for r in spread.wheels)
+    assert spread.n == scale_factor(0.25 * max(r.max_depth_mm for r in raw.wheels) / raw.n, 0.1)
+    assert spread.n >= 4 * raw.n  # floor(4x) >= 4 floor(x)
+    assert peak_removed <= 0.1 + 1e-15
+    assert 0.1 - peak_removed <= peak_removed / spread.n  # one more mission would pass it
 
 
 def test_wear_only_removes_material_and_sd_decreases() -> None:
@@ -214,10 +252,13 @@ def test_much_wear_beyond_the_profile_end_stops_the_run() -> None:
 
 
 def test_a_failed_profile_update_names_the_wheel() -> None:
-    def folding_update(points: np.ndarray, increment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if increment[10] > 0.0:  # only the right wheel wears (RightOnly)
-            raise LifecycleDivergence("the profile update produced an invalid profile (spike)")
-        return fake_update(points, increment)
+    class FoldingUpdate(FakeUpdate):
+        def __call__(
+            self, points: np.ndarray, increment: np.ndarray
+        ) -> tuple[np.ndarray, np.ndarray]:
+            if increment[10] > 0.0:  # only the right wheel wears (RightOnly)
+                raise LifecycleDivergence("the profile update produced an invalid profile (spike)")
+            return super().__call__(points, increment)
 
     class RightOnly(FakeMission):
         def run_mission(self, state: LifecycleState) -> MissionWear:
@@ -229,7 +270,7 @@ def test_a_failed_profile_update_names_the_wheel() -> None:
         step(
             _new_state(),
             mission=RightOnly(),
-            update=folding_update,
+            update=FoldingUpdate(),
             measure=fake_measure,
             update_rule=UpdateRule(),
             stop_rules=StopRules(),

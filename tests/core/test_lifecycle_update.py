@@ -50,6 +50,24 @@ def test_tread_wear_lowers_the_tread_by_its_depth(s1002: np.ndarray) -> None:
     assert np.all(removed >= 0.0)
 
 
+def test_removed_depth_is_what_the_update_removes_and_scales_with_the_increment(
+    s1002: np.ndarray,
+) -> None:
+    # the loop sizes n on one mission's removed depth (loop.ProfileUpdater): that needs the
+    # filters to be linear and the clip at 0 to commute with a positive factor
+    y = s1002[:, 0]
+    spike = np.where(np.abs(y - 12.0) < 0.3, 0.01, 0.0)  # a narrow deposit, mostly spread out
+    deposit = spike + 0.002 * np.exp(-(((y + 30.0) / 3.0) ** 2))
+    updater = SmoothingUpdater()
+    one = updater.removed_depth(s1002, deposit)
+    # linear up to round-off, measured against the peak (the spline's tails are tiny)
+    scaled = updater.removed_depth(s1002, 37.0 * deposit)
+    np.testing.assert_allclose(scaled, 37.0 * one, rtol=0.0, atol=1e-12 * 37.0 * one.max())
+    _, removed = updater(s1002, deposit)
+    np.testing.assert_array_equal(removed, one)
+    assert one.max() < 0.5 * deposit.max()  # the spike is spread: the raw peak overstates it
+
+
 def test_smoothing_damps_point_to_point_noise(s1002: np.ndarray) -> None:
     y = s1002[:, 0]
     smooth = 0.05 * np.exp(-(((y + 40.0) / 4.0) ** 2))

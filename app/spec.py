@@ -625,6 +625,16 @@ class Mission(_Strict):
         "(one dynamics run per case); 'all' runs every case on every geometry, its share "
         "split in proportion (one run per case and geometry) [-].",
     )
+    vehicle_orientation: Literal["forward", "both", "alternate"] = Field(
+        default="forward",
+        exclude_if=lambda value: value == "forward",
+        description="Which end of the vehicle leads: 'forward' (wheelset 1, always); 'both' "
+        "runs every case also with the vehicle turned, each at half its share (twice the "
+        "dynamics); 'alternate' turns the vehicle every other profile update, as a push-pull "
+        "trainset or multiple unit that is not turned at the termini (one run per case). "
+        "Turned, wheelset k of N runs as wheelset N + 1 - k with its left wheel on the right; "
+        "the vehicle must be symmetric front to back [-].",
+    )
 
     @model_validator(mode="after")
     def _track_or_rig(self) -> Mission:
@@ -638,6 +648,8 @@ class Mission(_Strict):
                 )
             if self.irregularities != "none":
                 raise ValueError("irregularities apply to a track; a rig has none")
+            if self.vehicle_orientation != "forward":
+                raise ValueError("vehicle_orientation applies to a track; a rig has one wheelset")
             if self.rail_geometries is not None:
                 raise ValueError(
                     "rail_geometries apply to a track; a rig's rollers are laid at "

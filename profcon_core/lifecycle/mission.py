@@ -19,6 +19,16 @@ proportion (one dynamics run per case and geometry); with ``"draw"`` each case o
 iteration runs on one geometry drawn from the spread with the iteration's seed, so the wheels
 meet the spread over the iterations at the cost of one run per case (as they meet a new stretch
 of irregular track each iteration). Contact tables are built per wheelset and geometry.
+
+A vehicle that is not turned at the end of the line (a push-pull trainset, a multiple unit)
+runs half its trips with the other end leading: its first wheelset leads one way and trails
+the other, on the other side of the direction of travel. ``vehicle_orientation`` says how the
+mission meets that: ``"forward"`` (wheelset 1 always leads), ``"both"`` (every case also runs
+with the vehicle turned, each at half its share) or ``"alternate"`` (the vehicle is turned
+every other iteration, as a shuttle turns at each terminus, at the cost of one run per case).
+Turned, the vehicle is the same model with its wheels relabelled: physical wheelset k of N
+runs as wheelset N + 1 − k, its left wheel on the right, which is exact for a vehicle that is
+symmetric front to back (checked on the wheelsets' positions and loads).
 """
 
 from __future__ import annotations
@@ -34,6 +44,7 @@ import numpy as np
 from profcon_core.dynamics import DynamicsContactTable, VehicleModel, from_geometry
 from profcon_core.dynamics.simulate import simulate_case
 from profcon_core.lifecycle.deposit import (
+    SIDES,
     MissionSettings,
     RunWear,
     _grid,
@@ -87,6 +98,7 @@ class WearMission(MissionSettings):
     threads: int = 1
     rail_geometries: tuple[RailGeometry, ...] = ()
     rail_geometry_sampling: Literal["draw", "all"] = "draw"
+    vehicle_orientation: Literal["forward", "both", "alternate"] = "forward"
 
     def __post_init__(self) -> None:
         if self.rail_geometry_sampling not in ("draw", "all"):
@@ -94,6 +106,35 @@ class WearMission(MissionSettings):
                 "rail_geometry_sampling must be 'draw' or 'all', got "
                 f"{self.rail_geometry_sampling!r}"
             )
+        if self.vehicle_orientation not in ("forward", "both", "alternate"):
+            raise ValueError(
+                "vehicle_orientation must be 'forward', 'both' or 'alternate', got "
+                f"{self.vehicle_orientation!r}"
+            )
+        if self.vehicle_orientation != "forward":
+            _check_front_back_symmetric(self.vehicle)
+
+    def orientations(self, iteration: int) -> tuple[tuple[bool, float], ...]:
+        """Return ``(turned, weight)`` for each orientation the vehicle runs the mission in.
+
+        ``iteration`` is the number of iterations already taken (the state's): with
+        ``"alternate"`` the first iteration runs forward, the second turned, and so on.
+        """
+        if self.vehicle_orientation == "both":
+            return ((False, 0.5), (True, 0.5))
+        if self.vehicle_orientation == "alternate":
+            return ((iteration % 2 == 1, 1.0),)
+        return ((False, 1.0),)
+
+    def travel_name(self, name: str, turned: bool) -> str:
+        """Name in the direction of travel of the physical wheel ``name`` (itself if forward)."""
+        if not turned:
+            return name
+        wheelset, side = name.removeprefix("ws").split("-")
+        return wheel_name(
+            self.vehicle.n_wheelsets - int(wheelset),
+            1 - SIDES.index(side),
+        )
 
     @property
     def length_km(self) -> float:
@@ -202,25 +243,49 @@ class WearMission(MissionSettings):
         if threads < 1:
             raise ValueError(f"threads must be >= 1, got {threads}")
         cases = self.mission_for_seed(state.rng_seed).cases
-        # one table set per rail geometry the cases use, built in the cases' order
-        tables: dict[tuple[float, float], TableArg] = {}
-        for case in cases:
-            key = self.laid_at(case.rail_geometry)
+        runs: list[tuple[MissionCase, bool]] = []
+        for turned, weight in self.orientations(state.iteration):
+            runs += [
+                (
+                    case if weight == 1.0 else dataclasses.replace(case, share=case.share * weight),
+                    turned,
+                )
+                for case in cases
+            ]
+        # the wheels as each orientation meets them: turned, physical wheel k runs as N + 1 - k
+        seen = {
+            turned: tuple(
+                WheelState(self.travel_name(w.name, turned), w.points_mm, w.cumulative_depth_mm)
+                for w in state.wheels
+            )
+            for turned in {turned for _, turned in runs}
+        }
+        # one table set per orientation and rail geometry the cases use, in the cases' order
+        tables: dict[tuple[bool, tuple[float, float]], TableArg] = {}
+        for case, turned in runs:
+            key = (turned, self.laid_at(case.rail_geometry))
             if key not in tables:
-                per_wheelset = self.contact_tables(state.wheels, case.rail_geometry)
+                per_wheelset = self.contact_tables(seen[turned], case.rail_geometry)
                 shared = all(t is per_wheelset[0] for t in per_wheelset)
                 # one table for all wheelsets: the common case of new wheels
                 tables[key] = per_wheelset[0] if shared else per_wheelset
-        grids = {name: _grid(state.wheel(name)) for name in names}
+        grids = {turned: {w.name: _grid(w) for w in wheels} for turned, wheels in seen.items()}
 
-        def case_wear(case: MissionCase) -> RunWear:
-            return self._case_wear(case, tables[self.laid_at(case.rail_geometry)], grids)
+        def case_wear(run: tuple[MissionCase, bool]) -> RunWear:
+            case, turned = run
+            wear = self._case_wear(
+                case, tables[(turned, self.laid_at(case.rail_geometry))], grids[turned]
+            )
+            if not turned:
+                return wear
+            # back to the physical wheels (relabelling is its own inverse)
+            return {self.travel_name(name, True): value for name, value in wear.items()}
 
-        if threads == 1 or len(cases) == 1:
-            per_case = [case_wear(case) for case in cases]
+        if threads == 1 or len(runs) == 1:
+            per_case = [case_wear(run) for run in runs]
         else:
-            with ThreadPoolExecutor(max_workers=min(threads, len(cases))) as pool:
-                per_case = list(pool.map(case_wear, cases))
+            with ThreadPoolExecutor(max_workers=min(threads, len(runs))) as pool:
+                per_case = list(pool.map(case_wear, runs))
         return sum_wear(per_case, state, names, length_km=self.length_km, law=self.wear_law)
 
     def _case_wear(
@@ -256,4 +321,23 @@ class WearMission(MissionSettings):
             poisson_ratio=self.poisson_ratio,
             wear_law=self.wear_law,
             density_kg_per_m3=self.density_kg_per_m3,
+        )
+
+
+def _check_front_back_symmetric(vehicle: VehicleModel) -> None:
+    """Refuse to turn a vehicle whose wheelsets are not symmetric front to back.
+
+    Turning relabels the wheels of the same model, which is the turned vehicle only if its
+    wheelsets sit at mirrored positions with mirrored static loads.
+    """
+    n = vehicle.n_wheelsets
+    position = np.asarray(vehicle.longitudinal_position_m[:n], dtype=np.float64)
+    load = np.asarray(vehicle.static_wheel_load_n[:n], dtype=np.float64)
+    if not (
+        np.allclose(position, -position[::-1], rtol=0.0, atol=1e-9)
+        and np.allclose(load, load[::-1], rtol=1e-12, atol=0.0)
+    ):
+        raise ValueError(
+            "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to back "
+            f"(wheelsets at {position.tolist()} m with static wheel loads {load.tolist()} N)"
         )

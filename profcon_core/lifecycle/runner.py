@@ -269,6 +269,7 @@ def _build(spec: Mapping[str, Any]) -> Simulation:
             mission=mission_from_spec(spec["mission"], seed=int(spec.get("seed", 0))),
             rail_geometries=rail_geometries_from_spec(spec["mission"]),
             rail_geometry_sampling=spec["mission"].get("rail_geometry_sampling", "draw"),
+            vehicle_orientation=spec["mission"].get("vehicle_orientation", "forward"),
             **common,
         )
     if update.get("average_symmetric_wheels", False):

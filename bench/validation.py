@@ -12,8 +12,9 @@ Cases (issue 6, item 7):
 - ``life``: ``examples/direttissima_etr500.json``, the ETR500 on the Direttissima mission;
 - ``wheelbase-2.7m`` and ``primary-kx+50%``: the paper's two design variants (§6.2) of the
   ``life`` case;
-- ``tangent-share-0.5`` and ``rail-inclination-spread``: sensitivity cases of the ``life``
-  case's mission (half the line straight; rails laid at three inclinations).
+- ``vehicle-forward``, ``tangent-share-0.5`` and ``rail-inclination-spread``: sensitivity cases
+  of the ``life`` case (wheelset 1 always leading; half the line straight; rails laid at three
+  inclinations).
 
 The service-life cases are run to ``--life-km`` (default: to the stop rules of the example),
 the ``life`` and ``rail-inclination-spread`` cases to ``--base-km`` when it is given. A run
@@ -109,6 +110,11 @@ def service_cases(life_km: float | None, base_km: float | None = None) -> list[C
         * preset.primary_longitudinal_stiffness_n_per_m,
     }
     stiff["name"] = "Design variant (sec. 6.2): primary longitudinal stiffness +50 %"
+    forward = copy.deepcopy(variant_base)
+    forward["mission"]["vehicle_orientation"] = "forward"
+    forward["name"] = (
+        "Sensitivity: wheelset 1 always leading, as if the trainset were turned at the termini"
+    )
     straight = copy.deepcopy(variant_base)
     straight["mission"]["track"]["tangent_share"] = 0.5
     straight["name"] = "Sensitivity: half the Direttissima's length on straight track (assumed)"
@@ -123,6 +129,11 @@ def service_cases(life_km: float | None, base_km: float | None = None) -> list[C
         Case("life", "ETR500-like on the Direttissima mission", base),
         Case("wheelbase-2.7m", "bogie wheelbase 2.7 m (3.0 m in the base case)", wheelbase),
         Case("primary-kx+50%", "primary longitudinal stiffness +50 %", stiff),
+        Case(
+            "vehicle-forward",
+            "wheelset 1 always leading (the vehicle turned at the termini; sensitivity)",
+            forward,
+        ),
         Case("tangent-share-0.5", "half the line on straight track (sensitivity)", straight),
         Case(
             "rail-inclination-spread",
@@ -359,6 +370,7 @@ def service_section(runs: Sequence[Run], outs: Mapping[str, Path]) -> tuple[str,
     ]
     paper_change = {
         "life": "—",
+        "vehicle-forward": "— (not in the paper)",
         "tangent-share-0.5": "— (not in the paper)",
         "rail-inclination-spread": "— (not in the paper)",
         "wheelbase-2.7m": f"{PAPER['wheelbase_2p7_life_change_km']:+,.0f} km",

@@ -119,6 +119,9 @@ def simulate(
             raise SpecFileError(f"{checkpoint}: was written for another SPEC: {error}") from error
         checkpoint.write_text(json.dumps(state), encoding="utf-8")
         records = [json.loads(line) for line in history_path.read_text().splitlines() if line]
+        # a run killed between appending a record and writing its checkpoint has one record
+        # more than its state: that iteration is computed again
+        records = [r for r in records if r["iteration"] <= state["iteration"]]
         if records:
             # the stop rules were checked again on the last update's wheels: its record says
             # what they decide now (a stop lifted, or a new rule that fires there)

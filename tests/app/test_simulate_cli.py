@@ -11,6 +11,8 @@ import pytest
 from typer.testing import CliRunner
 
 from app.cli import cli
+from app.simulate_cli import read_spec
+from profcon_core.lifecycle import runner as core_runner
 
 REPO = Path(__file__).resolve().parents[2]
 runner = CliRunner()
@@ -69,6 +71,29 @@ def test_resume_continues_from_the_checkpoint(quick_run: Path, tmp_path: Path) -
     records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
     # the old cap no longer stops the third update: only the last record names a stop
     assert [r["stop_reason"] for r in records] == [None, None, None, "max_iterations"]
+
+
+def test_a_record_written_after_the_last_checkpoint_is_not_kept_twice(
+    quick_run: Path, tmp_path: Path
+) -> None:
+    # killed after appending iteration 3's record but before its checkpoint: the state is
+    # that of iteration 2, and resuming computes iteration 3 again
+    out = tmp_path / "run"
+    out.mkdir()
+    lines = (quick_run / "history.jsonl").read_text().splitlines()
+    (out / "history.jsonl").write_text("\n".join(lines) + "\n")
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    path = tmp_path / "quick.json"
+    path.write_text(json.dumps(spec))
+    state = core_runner.initial_state(read_spec(path))
+    for _ in range(2):
+        state, _ = core_runner.step(state)
+    (out / "state.json").write_text(json.dumps(state))
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(out), "--resume", "--quiet"])
+    assert result.exit_code == 0, result.output
+    records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in records] == [1, 2, 3]
+    assert records[-1]["mileage_km"] == json.loads(lines[-1])["mileage_km"]  # the same update
 
 
 def test_a_tighter_rule_on_resume_is_recorded(quick_run: Path, tmp_path: Path) -> None:

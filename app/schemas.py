@@ -7,7 +7,7 @@ from typing import Any, Generic, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.spec import FiniteFloat, SimulationSpec, TrackSection, VehicleParameters
+from app.spec import FiniteFloat, SimulationSpec, StopRules, TrackSection, VehicleParameters
 
 T = TypeVar("T")
 
@@ -202,6 +202,14 @@ class Variation(_In):
         description="Dotted path into the SPEC, e.g. 'vehicle.wheelbase_m'.",
     )
     values: list[Any] = Field(min_length=1, max_length=100, description="Values to try.")
+
+
+class SimulationExtend(_In):
+    """New stop rules for a finished job (e.g. a larger mileage cap, a limit taken further)."""
+
+    stop: StopRules = Field(
+        description="The stop rules the job continues under; every other SPEC field stays."
+    )
 
 
 class StudyCreate(_In):

@@ -25,6 +25,7 @@ from sqlalchemy import (
     TypeDecorator,
     UniqueConstraint,
 )
+from sqlalchemy import false as sa_false
 from sqlalchemy.engine import Dialect
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
@@ -160,6 +161,11 @@ class Simulation(Base):
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
     status: Mapped[str] = mapped_column(String(12), index=True)
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
+    # set by an extension (new stop rules for a finished job): the worker continues the stored
+    # state under the job's new SPEC before its next iteration (Runner.resume)
+    resume_requested: Mapped[bool] = mapped_column(
+        Boolean, default=False, server_default=sa_false()
+    )
     iteration: Mapped[int] = mapped_column(Integer, default=0)
     mileage_km: Mapped[float] = mapped_column(Float, default=0.0)
     progress_fraction: Mapped[float] = mapped_column(Float, default=0.0)

@@ -223,6 +223,7 @@ def run_iteration(
         assert job is not None
         spec, blob, attempt = job.spec, job.state, job.attempt
         cancel, iteration, run_seconds = job.cancel_requested, job.iteration, job.run_seconds
+        resume = job.resume_requested and blob is not None
     if cancel:
         _finish(factory, job_id, worker_id, status="cancelled", reason="cancelled")
         return Outcome.DONE
@@ -240,7 +241,10 @@ def run_iteration(
     try:
         with _Heartbeat(factory, job_id, worker_id, limits.lease_seconds):
             state = unpack_state(blob) if blob is not None else runner.initial_state(spec)
+            if resume:  # an extended job: its SPEC has new stop rules
+                state = runner.resume(state, spec)
             reason = runner.finished(state)
+            resumed_reason = reason if resume else None
             record: dict[str, Any] | None = None
             if reason is None:
                 state, record = runner.step(state)
@@ -259,7 +263,17 @@ def run_iteration(
         return Outcome.DONE
     wall = time.perf_counter() - started
     return _commit(
-        factory, job_id, worker_id, spec, iteration, run_seconds + wall, wall, state, record, reason
+        factory,
+        job_id,
+        worker_id,
+        spec,
+        iteration,
+        run_seconds + wall,
+        wall,
+        state,
+        record,
+        reason,
+        resumed=(resumed_reason,) if resume else None,
     )
 
 
@@ -274,7 +288,15 @@ def _commit(
     state: State,
     record: dict[str, Any] | None,
     reason: str | None,
+    *,
+    resumed: tuple[str | None] | None = None,
 ) -> Outcome:
+    """Write the iteration (state, history row, snapshot) if this worker still holds the lease.
+
+    ``resumed``: for the first iteration of an extended job, ``(reason,)`` with what the new
+    stop rules decide on the stored state; the last stored record is told the same, so the
+    history names a stop only where the run ended.
+    """
     now = utcnow()
     fraction, eta = _progress(state, spec, run_seconds)
     values: dict[str, Any] = {
@@ -285,6 +307,7 @@ def _commit(
         "eta_seconds": 0.0 if reason else eta,
         "run_seconds": run_seconds,
         "attempt": 0,
+        "resume_requested": False,
         "lease_owner": None,
         "lease_expires_at": None,
         "updated_at": now,
@@ -306,6 +329,16 @@ def _commit(
             session.rollback()
             log.warning("job %s: lease lost during iteration %d", job_id, old_iteration + 1)
             return Outcome.LOST
+        if resumed is not None:
+            last = session.scalar(
+                select(IterationRecord).where(
+                    IterationRecord.simulation_id == job_id,
+                    IterationRecord.iteration == old_iteration,
+                )
+            )
+            if last is not None and "stop_reason" in last.record:
+                lifted = {"stop_wheel": None} if resumed[0] is None else {}
+                last.record = {**last.record, "stop_reason": resumed[0], **lifted}
         if record is not None:
             snapshot = record.get("snapshot", {})
             history = {k: v for k, v in record.items() if k != "snapshot"}

@@ -90,6 +90,10 @@ class FakeRunner:
         record = {"mileage_km": mileage, "n": 1, "wheels": wheels, "snapshot": snapshot}
         return new_state, record
 
+    def resume(self, state: State, spec: dict[str, Any]) -> State:
+        """Take the new SPEC's stop rules (the toy evolution does not depend on them)."""
+        return dict(state, stop=dict(spec.get("stop", {})))
+
     def finished(self, state: State) -> str | None:
         """Apply the spec's stop rules to the toy state."""
         stop = state["stop"]

@@ -6,7 +6,9 @@ time, so a job can be checkpointed after every iteration and resumed by any work
 - ``initial_state(spec) -> state``: iteration 0, mileage 0, the new profiles, zero cumulative
   wear, the RNG seed;
 - ``step(state) -> (new_state, record)``: one iteration (one profile update);
-- ``finished(state) -> reason | None``: the stop rule that fired, or None to go on.
+- ``finished(state) -> reason | None``: the stop rule that fired, or None to go on;
+- ``resume(state, spec) -> state``: the state continued under ``spec``, a SPEC that differs
+  from the state's only in its stop rules (a finished job extended by its owner).
 
 A record is a dict with ``mileage_km``, ``wheels`` (a list, one entry per wheel, with
 ``wheel``, ``sd_mm``, ``sh_mm``, ``qr_mm``, ``conicity``, ``max_depth_mm`` and
@@ -61,6 +63,9 @@ class Runner(Protocol):
     def finished(self, state: State) -> str | None:
         """Return the stop reason, or None when the simulation must go on."""
 
+    def resume(self, state: State, spec: dict[str, Any]) -> State:
+        """Return ``state`` continued under ``spec`` (new stop rules; checked again)."""
+
 
 class LifecycleRunner:
     """The real runner: delegates to ``profcon_core.lifecycle.runner`` (issue 6).
@@ -106,6 +111,15 @@ class LifecycleRunner:
         """Return the loop's stop reason, or None."""
         reason: str | None = self._loop().finished(state)
         return reason
+
+    def resume(self, state: State, spec: dict[str, Any]) -> State:
+        """Continue ``state`` under ``spec`` (``runner.resume_state``: stop rules only)."""
+        module = self._loop()
+        try:
+            resumed: State = module.resume_state(state, spec)
+        except module.SpecError as error:
+            raise RunnerError("Simulation cannot be extended", str(error)) from error
+        return resumed
 
 
 def make_runner(name: str, *, fake_step_seconds: float = 0.0) -> Runner:

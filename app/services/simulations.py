@@ -12,7 +12,7 @@ from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import IterationRecord, Simulation, Snapshot, Study, utcnow
-from app.problems import ProblemError, not_found, validation
+from app.problems import ProblemError, conflict, not_found, validation
 from app.schemas import (
     History,
     IterationPublic,
@@ -28,7 +28,7 @@ from app.schemas import (
 )
 from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
-from app.spec import SimulationSpec
+from app.spec import SimulationSpec, StopRules
 from profcon_core.lifecycle import loop, outputs
 from profcon_core.lifecycle.documents import record_from_document
 
@@ -180,6 +180,53 @@ def cancel(session: Session, owner_id: str, simulation_id: str) -> SimulationPub
         )
         session.commit()
         session.refresh(row)
+    return public(row)
+
+
+def extend(
+    session: Session, owner_id: str, simulation_id: str, stop: StopRules, *, max_active: int
+) -> SimulationPublic:
+    """Queue a finished job again under new stop rules (committed).
+
+    A job that stopped on a stop rule (``loop.LIMIT_STOPS``: a limit of Sd, qR or Sh, the
+    mileage or the iteration cap) continues from its last stored state: the worker checks the
+    new rules on the stored wheels (``Runner.resume``) and goes on from there, so the history
+    is that of a run submitted with the new rules (to the bit, after a stop on the iteration
+    cap or a limit). A job that ended otherwise (no wear, a failure, a cancellation) or that is
+    still queued or running cannot be extended.
+    """
+    row = _owned(session, owner_id, simulation_id)
+    if row.status != "succeeded" or row.finish_reason not in loop.LIMIT_STOPS:
+        ended = row.status if row.status != "succeeded" else f"stopped on {row.finish_reason}"
+        raise conflict(
+            f"simulation {simulation_id!r} is {ended}: only a job that stopped on a stop rule "
+            f"({', '.join(loop.LIMIT_STOPS)}) can be extended"
+        )
+    new_stop = stop.model_dump(mode="json")
+    if new_stop == SimulationSpec.model_validate(row.spec).stop.model_dump(mode="json"):
+        raise conflict(f"simulation {simulation_id!r} already ran under these stop rules")
+    _check_quota(session, owner_id, 1, max_active)
+    spec = SimulationSpec.model_validate({**row.spec, "stop": new_stop}).model_dump(mode="json")
+    extended = session.execute(
+        update(Simulation)
+        .where(Simulation.id == simulation_id, Simulation.status == "succeeded")
+        .values(
+            spec=spec,
+            status="queued",
+            finish_reason=None,
+            finished_at=None,
+            eta_seconds=None,
+            resume_requested=True,
+            attempt=0,
+            updated_at=utcnow(),
+        )
+        .execution_options(synchronize_session=False)
+    )
+    if getattr(extended, "rowcount", 0) != 1:  # extended by another request meanwhile
+        session.rollback()
+        raise conflict(f"simulation {simulation_id!r} was extended by another request")
+    session.commit()
+    session.refresh(row)
     return public(row)
 
 

@@ -107,6 +107,8 @@ def test_other_owners_key_gets_404_on_every_owned_resource(api: Api, owned: dict
                 if "vehicles" in path
                 else {"name": "x", "sections": quick_spec()["mission"]["track"]["sections"]}
             )
+        if path.endswith(":extend"):  # a valid body, so ownership is what is tested
+            body = {"stop": {"max_iterations": 9}}
         response = api.client.request(method, path, headers=api.headers(api.key_b), json=body)
         assert response.status_code == 404, (method, path, response.text)
         # ...and the owner reaches it (not 404)

@@ -7,7 +7,10 @@ import math
 from typing import Any
 
 import pytest
+from sqlalchemy import update
 
+from app.db.engine import make_engine, make_session_factory
+from app.db.models import Simulation
 from tests.app.conftest import QUICK_TRACK, Api, quick_spec
 
 PROBLEM = "application/problem+json"
@@ -272,6 +275,38 @@ def test_cancel_a_queued_job_is_immediate_and_idempotent(api: Api) -> None:
     for _ in range(2):
         r = api.client.post(f"/api/v1/simulations/{job['id']}:cancel", headers=api.headers())
         assert r.status_code == 200 and r.json()["status"] == "cancelled"
+
+
+def test_extend_continues_a_finished_job_under_new_stop_rules(api: Api) -> None:
+    job = api.client.post("/api/v1/simulations", json=quick_spec(), headers=api.headers()).json()
+    url = f"/api/v1/simulations/{job['id']}:extend"
+    more = {"stop": {"max_iterations": 8}}
+    body = _problem(api.client.post(url, json=more, headers=api.headers()), 409)
+    assert "queued" in body["detail"]  # still to run: nothing to extend
+    _problem(api.client.post(url, json=more, headers=api.headers(api.key_b)), 404)
+    bad = _problem(
+        api.client.post(url, json={"stop": {"max_iterations": 0}}, headers=api.headers()), 422
+    )
+    assert any("stop.max_iterations" in e["field"] for e in bad["errors"])
+    # as the worker leaves a job that reached its iteration cap
+    engine = make_engine(api.url)
+    with make_session_factory(engine).begin() as session:
+        session.execute(
+            update(Simulation)
+            .where(Simulation.id == job["id"])
+            .values(status="succeeded", finish_reason="max_iterations", iteration=4)
+        )
+    engine.dispose()
+    response = api.client.post(url, json=more, headers=api.headers())
+    assert response.status_code == 202, response.text
+    assert response.headers["location"] == f"/api/v1/simulations/{job['id']}"
+    assert response.json()["status"] == "queued" and response.json()["finish_reason"] is None
+    assert api.dispatcher.notified[-1:] == [job["id"]]
+    monitor = api.client.get(f"/api/v1/simulations/{job['id']}", headers=api.headers()).json()
+    assert monitor["status"] == "queued"
+    # the alias without the colon answers alike (the job is queued again now: 409)
+    alias = f"/api/v1/simulations/{job['id']}/extend"
+    _problem(api.client.post(alias, json=more, headers=api.headers()), 409)
 
 
 def test_maintenance_needs_an_iteration_and_checks_its_query(api: Api) -> None:

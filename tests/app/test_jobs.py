@@ -25,8 +25,10 @@ from app.jobs.execute import (
     unpack_state,
 )
 from app.jobs.fake import FakeRunner
-from app.jobs.runner import LIFECYCLE_RUNNER_MODULE, LifecycleRunner, make_runner
-from app.spec import parse_spec
+from app.jobs.runner import LIFECYCLE_RUNNER_MODULE, LifecycleRunner, RunnerError, make_runner
+from app.problems import ProblemError
+from app.services import simulations
+from app.spec import StopRules, parse_spec
 from tests.app.conftest import quick_spec
 
 
@@ -134,6 +136,59 @@ def test_a_worker_that_lost_its_lease_cannot_write(factory: Any) -> None:
     assert _history(factory, job) == []
 
 
+def _extend(factory: sessionmaker[Session], job_id: str, **stop: Any) -> None:
+    with factory() as session:
+        simulations.extend(session, "own_1", job_id, StopRules(**stop), max_active=5)
+
+
+def test_an_extended_job_goes_on_as_if_submitted_with_the_new_rules(factory: Any) -> None:
+    reference = _add_job(factory, "sim_six", stop={"max_iterations": 6})
+    _run_to_end(factory, reference)
+    job = _add_job(factory, "sim_four")  # max_iterations 4
+    _run_to_end(factory, job)
+    _extend(factory, job, max_iterations=6)
+    with factory() as session:
+        row = session.get(Simulation, job)
+        assert (row.status, row.finish_reason, row.resume_requested) == ("queued", None, True)
+    assert _run_to_end(factory, job) == [Outcome.CONTINUE, Outcome.DONE]
+    with factory() as session:
+        row = session.get(Simulation, job)
+        assert (row.status, row.iteration, row.finish_reason) == ("succeeded", 6, "max_iterations")
+        assert not row.resume_requested
+        assert row.spec["stop"]["max_iterations"] == 6
+    assert _history(factory, job) == _history(factory, reference)
+
+
+def test_a_tighter_rule_ends_an_extended_job_at_once(factory: Any) -> None:
+    job = _add_job(factory, stop={"max_iterations": 4, "max_mileage_km": 1e6})
+    _run_to_end(factory, job)
+    before = _history(factory, job)
+    _extend(factory, job, max_iterations=4, max_mileage_km=before[1][1])  # passed at update 2
+    assert _run_to_end(factory, job) == [Outcome.DONE]
+    with factory() as session:
+        row = session.get(Simulation, job)
+        assert (row.status, row.iteration, row.finish_reason) == ("succeeded", 4, "max_mileage")
+    assert _history(factory, job) == before  # nothing run, nothing lost
+
+
+def test_only_a_job_stopped_by_a_rule_can_be_extended(factory: Any) -> None:
+    job = _add_job(factory)
+    with pytest.raises(ProblemError) as queued:
+        _extend(factory, job, max_iterations=9)
+    assert queued.value.status == 409 and "queued" in queued.value.detail
+    _run_to_end(factory, job)
+    with pytest.raises(ProblemError) as same:
+        _extend(factory, job, max_iterations=4)
+    assert same.value.status == 409 and "already ran" in same.value.detail
+    with factory.begin() as session:
+        session.execute(
+            update(Simulation).where(Simulation.id == job).values(finish_reason="no_wear")
+        )
+    with pytest.raises(ProblemError) as worn_out:
+        _extend(factory, job, max_iterations=9)
+    assert "no_wear" in worn_out.value.detail
+
+
 def test_state_round_trips_bit_for_bit() -> None:
     runner = FakeRunner()
     state = runner.initial_state(quick_spec())
@@ -209,3 +264,15 @@ def test_make_runner_rejects_unknown_names() -> None:
     assert make_runner("fake").name == "fake"
     with pytest.raises(ValueError, match="runner must be"):
         make_runner("magic")
+
+
+def test_the_real_runner_resumes_under_new_stop_rules_only() -> None:
+    # the core's resume_state (tested in tests/core) behind the service's protocol: a change
+    # of anything but the stop rules is a terminal RunnerError naming the field
+    spec = parse_spec(quick_spec()).model_dump(mode="json")
+    runner = LifecycleRunner()
+    state = runner.initial_state(spec)
+    longer = runner.resume(state, {**spec, "stop": {**spec["stop"], "max_iterations": 9}})
+    assert runner.finished(longer) is None and longer["spec"]["stop"]["max_iterations"] == 9
+    with pytest.raises(RunnerError, match="seed"):
+        runner.resume(state, {**spec, "seed": spec["seed"] + 1})

@@ -16,6 +16,7 @@ from app.schemas import (
     History,
     JobStatus,
     Page,
+    SimulationExtend,
     SimulationPublic,
     SnapshotPublic,
     SnapshotSummary,
@@ -127,8 +128,13 @@ def list_simulations(
     methods=["GET", "PUT", "PATCH", "DELETE"],
     include_in_schema=False,
 )
-def cancel_wrong_method(simulation_id: str) -> Response:
-    """Answer 405 (not a GET of a job called ``x:cancel``): ``:cancel`` is POST only."""
+@router.api_route(
+    "/simulations/{simulation_id}:extend",
+    methods=["GET", "PUT", "PATCH", "DELETE"],
+    include_in_schema=False,
+)
+def action_wrong_method(simulation_id: str) -> Response:
+    """Answer 405 (not a GET of a job called ``x:cancel``): the actions are POST only."""
     raise StarletteHTTPException(405)
 
 
@@ -173,6 +179,53 @@ def cancel_simulation_alias(
 ) -> SimulationPublic:
     """Alias of ``:cancel`` for clients that cannot send a colon."""
     return simulations.cancel(session, owner, simulation_id)
+
+
+@router.post(
+    "/simulations/{simulation_id}:extend",
+    tags=["simulations"],
+    status_code=202,
+    response_model=SimulationPublic,
+    responses={**ACCEPTED, **problems(404, 409, 429, *STANDARD)},
+)
+def extend_simulation(
+    simulation_id: SimId,
+    body: SimulationExtend,
+    session: SessionDep,
+    owner: OwnerDep,
+    settings: SettingsDep,
+    dispatcher: DispatcherDep,
+) -> Response:
+    """Continue a job that stopped on a stop rule under new stop rules (e.g. more km)."""
+    job = simulations.extend(
+        session, owner, simulation_id, body.stop, max_active=settings.max_queued_per_owner
+    )
+    dispatcher.notify([job.id])
+    return JSONResponse(
+        job.model_dump(mode="json"),
+        status_code=202,
+        headers={"Location": f"/api/v1/simulations/{job.id}", "Retry-After": "2"},
+    )
+
+
+@router.post(
+    "/simulations/{simulation_id}/extend",
+    tags=["simulations"],
+    status_code=202,
+    response_model=SimulationPublic,
+    responses={**ACCEPTED, **problems(404, 409, 429, *STANDARD)},
+    include_in_schema=False,
+)
+def extend_simulation_alias(
+    simulation_id: SimId,
+    body: SimulationExtend,
+    session: SessionDep,
+    owner: OwnerDep,
+    settings: SettingsDep,
+    dispatcher: DispatcherDep,
+) -> Response:
+    """Alias of ``:extend`` for clients that cannot send a colon."""
+    return extend_simulation(simulation_id, body, session, owner, settings, dispatcher)
 
 
 @router.get(

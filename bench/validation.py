@@ -12,8 +12,9 @@ Cases (issue 6, item 7):
 - ``life``: ``examples/direttissima_etr500.json``, the ETR500 on the Direttissima mission;
 - ``wheelbase-2.7m`` and ``primary-kx+50%``: the paper's two design variants (§6.2) of the
   ``life`` case;
-- ``vehicle-forward``, ``tangent-share-0.5`` and ``rail-inclination-spread``: sensitivity cases
-  of the ``life`` case (wheelset 1 always leading; half the line straight; rails laid at three
+- ``vehicle-forward``, ``symmetric-wheels``, ``tangent-share-0.5`` and
+  ``rail-inclination-spread``: sensitivity cases of the ``life`` case (wheelset 1 always
+  leading; one averaged profile per wheelset; half the line straight; rails laid at three
   inclinations).
 
 The service-life cases are run to ``--life-km`` (default: to the stop rules of the example),
@@ -115,6 +116,9 @@ def service_cases(life_km: float | None, base_km: float | None = None) -> list[C
     forward["name"] = (
         "Sensitivity: wheelset 1 always leading, as if the trainset were turned at the termini"
     )
+    symmetric = copy.deepcopy(variant_base)
+    symmetric["update"] = dict(symmetric.get("update") or {}, average_symmetric_wheels=True)
+    symmetric["name"] = "Sensitivity: the two wheels of each wheelset keep one averaged profile"
     straight = copy.deepcopy(variant_base)
     straight["mission"]["track"]["tangent_share"] = 0.5
     straight["name"] = "Sensitivity: half the Direttissima's length on straight track (assumed)"
@@ -133,6 +137,11 @@ def service_cases(life_km: float | None, base_km: float | None = None) -> list[C
             "vehicle-forward",
             "wheelset 1 always leading (the vehicle turned at the termini; sensitivity)",
             forward,
+        ),
+        Case(
+            "symmetric-wheels",
+            "left and right wheels of each wheelset averaged (sensitivity)",
+            symmetric,
         ),
         Case("tangent-share-0.5", "half the line on straight track (sensitivity)", straight),
         Case(
@@ -371,6 +380,7 @@ def service_section(runs: Sequence[Run], outs: Mapping[str, Path]) -> tuple[str,
     paper_change = {
         "life": "—",
         "vehicle-forward": "— (not in the paper)",
+        "symmetric-wheels": "— (not in the paper)",
         "tangent-share-0.5": "— (not in the paper)",
         "rail-inclination-spread": "— (not in the paper)",
         "wheelbase-2.7m": f"{PAPER['wheelbase_2p7_life_change_km']:+,.0f} km",

@@ -93,7 +93,7 @@ def simulate(
     from app.services.plots import MOST_PROFILES, evenly_spaced
     from profcon_core.lifecycle import LifecycleDivergence, WheelMetrics, runner
     from profcon_core.lifecycle.documents import record_from_document
-    from profcon_core.lifecycle.loop import life_fraction
+    from profcon_core.lifecycle.loop import LIMIT_STOPS, life_fraction
     from profcon_core.lifecycle.maintenance import limit_mileages
     from profcon_core.lifecycle.outputs import history_csv, history_rows, snapshot_csv
     from profcon_core.lifecycle.plots import (
@@ -119,14 +119,20 @@ def simulate(
             raise SpecFileError(f"{checkpoint}: was written for another SPEC: {error}") from error
         checkpoint.write_text(json.dumps(state), encoding="utf-8")
         records = [json.loads(line) for line in history_path.read_text().splitlines() if line]
-        # a run killed between appending a record and writing its checkpoint has one record
-        # more than its state: that iteration is computed again
-        records = [r for r in records if r["iteration"] <= state["iteration"]]
-        if records:
-            # the stop rules were checked again on the last update's wheels: its record says
-            # what they decide now (a stop lifted, or a new rule that fires there)
-            resumed = LifecycleState.from_dict(state["loop"])
-            records[-1] |= {"stop_reason": resumed.stop_reason, "stop_wheel": resumed.stop_wheel}
+        resumed = LifecycleState.from_dict(state["loop"])
+        # a run stopped by what its mission computed ("no_wear") stays as it was: its last
+        # record is that of the mission that found no wear, one past the state's iteration
+        if resumed.stop_reason is None or resumed.stop_reason in LIMIT_STOPS:
+            # a run killed between appending a record and writing its checkpoint has one
+            # record more than its state: that iteration is computed again
+            records = [r for r in records if r["iteration"] <= state["iteration"]]
+            if records:
+                # the stop rules were checked again on the last update's wheels: its record
+                # says what they decide now (a stop lifted, or a new rule that fires there)
+                records[-1] |= {
+                    "stop_reason": resumed.stop_reason,
+                    "stop_wheel": resumed.stop_wheel,
+                }
             history_path.write_text(
                 "".join(json.dumps(record) + "\n" for record in records), encoding="utf-8"
             )

@@ -87,7 +87,14 @@ class FakeRunner:
             snapshot[side] = {"points": profile, "wear_mm": wear}
         new_state = dict(state, iteration=iteration, mileage_km=mileage, rng=rng)
         new_state["wheels"] = wheels_state
-        record = {"mileage_km": mileage, "n": 1, "wheels": wheels, "snapshot": snapshot}
+        record = {
+            "mileage_km": mileage,
+            "n": 1,
+            "wheels": wheels,
+            "snapshot": snapshot,
+            "stop_reason": self.finished(new_state),
+            "stop_wheel": None,
+        }
         return new_state, record
 
     def resume(self, state: State, spec: dict[str, Any]) -> State:

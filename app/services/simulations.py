@@ -30,7 +30,7 @@ from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
 from app.spec import SimulationSpec, StopRules
 from profcon_core.lifecycle import loop, outputs
-from profcon_core.lifecycle.documents import record_from_document
+from profcon_core.lifecycle.documents import STATE_FORMAT, record_from_document
 
 ACTIVE = ("queued", "running")
 API = "/api/v1"
@@ -191,9 +191,12 @@ def extend(
     A job that stopped on a stop rule (``loop.LIMIT_STOPS``: a limit of Sd, qR or Sh, the
     mileage or the iteration cap) continues from its last stored state: the worker checks the
     new rules on the stored wheels (``Runner.resume``) and goes on from there, so the history
-    is that of a run submitted with the new rules (to the bit, after a stop on the iteration
-    cap or a limit). A job that ended otherwise (no wear, a failure, a cancellation) or that is
-    still queued or running cannot be extended.
+    is that of a run submitted with the new rules (to the bit after a stop on the iteration
+    cap or a limit; after a mileage cap the last update before the old cap differs, as the
+    cap had shortened its n). The fields of ``stop`` that are given replace the job's; the
+    others keep the job's values. A job that ended otherwise (no wear, a failure, a
+    cancellation), one still queued or running, and one checkpointed in an earlier state
+    format cannot be extended (409).
     """
     row = _owned(session, owner_id, simulation_id)
     if row.status != "succeeded" or row.finish_reason not in loop.LIMIT_STOPS:
@@ -202,9 +205,19 @@ def extend(
             f"simulation {simulation_id!r} is {ended}: only a job that stopped on a stop rule "
             f"({', '.join(loop.LIMIT_STOPS)}) can be extended"
         )
-    new_stop = stop.model_dump(mode="json")
-    if new_stop == SimulationSpec.model_validate(row.spec).stop.model_dump(mode="json"):
+    current = SimulationSpec.model_validate(row.spec).stop.model_dump(mode="json")
+    # the fields given replace the job's; the others keep the job's values, not the defaults
+    new_stop = {**current, **stop.model_dump(mode="json", include=stop.model_fields_set)}
+    if new_stop == current:
         raise conflict(f"simulation {simulation_id!r} already ran under these stop rules")
+    checkpoint = session.scalar(select(Simulation.state).where(Simulation.id == simulation_id))
+    written = _state_format(checkpoint)
+    if written is not None and written != STATE_FORMAT:
+        raise conflict(
+            f"simulation {simulation_id!r} was checkpointed by an earlier version (state "
+            f"format {written!r}, this version continues {STATE_FORMAT!r}); submit its SPEC "
+            "again with the new stop rules"
+        )
     _check_quota(session, owner_id, 1, max_active)
     spec = SimulationSpec.model_validate({**row.spec, "stop": new_stop}).model_dump(mode="json")
     extended = session.execute(
@@ -217,6 +230,7 @@ def extend(
             finished_at=None,
             eta_seconds=None,
             resume_requested=True,
+            cancel_requested=False,  # a cancel that came too late for the last iteration
             attempt=0,
             updated_at=utcnow(),
         )
@@ -228,6 +242,14 @@ def extend(
     session.commit()
     session.refresh(row)
     return public(row)
+
+
+def _state_format(blob: bytes | None) -> str | None:
+    """Return the ``format`` tag of a stored checkpoint (None: no checkpoint, or a FAKE one)."""
+    if blob is None:
+        return None
+    tag = json.loads(zlib.decompress(blob)).get("format")
+    return None if tag is None else str(tag)
 
 
 def history(session: Session, owner_id: str, simulation_id: str) -> History:

@@ -12,6 +12,13 @@ from typing import Any
 
 from profcon_core.lifecycle import loop
 
+STATE_FORMAT = "profcon-lifecycle/3"
+"""Tag of the state documents of :mod:`profcon_core.lifecycle.runner`. Raised whenever a change
+alters what an iteration computes, so that a checkpoint is never continued under other
+physics: /2 is the triangular moving average and the single multi-Hertz approach solver
+(session 4), /3 the update threshold on the depth the update removes (session 5). Kept here so
+the service's web process can tell a checkpoint it cannot continue without importing numba."""
+
 
 def record_from_document(document: Mapping[str, Any]) -> loop.IterationRecord:
     """Rebuild an :class:`~profcon_core.lifecycle.IterationRecord` from its JSON document.

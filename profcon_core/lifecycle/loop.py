@@ -361,16 +361,19 @@ def step(
     # The threshold bounds what the update removes, not the raw deposit: a narrow spike of the
     # deposit (a brief two-point or flange-tip contact) that the smoothing spreads out would
     # otherwise set n, and n would swing with it from one iteration to the next.
-    removable = [
-        float(update.removed_depth(wheel.points_mm, depths[wheel.name]).max(initial=0.0))
-        for wheel in state.wheels
-        if wheel.name in depths
-    ]
-    max_depth = max(removable, default=0.0)
-    if not (math.isfinite(max_depth) and max_depth > 0.0):
-        raise LifecycleDivergence(
-            f"the update would remove {max_depth!r} mm of the mission's wear: not finite and > 0"
-        )
+    max_depth = 0.0
+    for wheel in state.wheels:
+        if wheel.name not in depths:
+            continue
+        try:
+            removable = update.removed_depth(wheel.points_mm, depths[wheel.name])
+        except LifecycleDivergence as error:
+            raise LifecycleDivergence(f"wheel {wheel.name!r}: {error}") from error
+        if not np.all(np.isfinite(removable)):
+            raise LifecycleDivergence(f"wheel {wheel.name!r}: the depth to remove is not finite")
+        max_depth = max(max_depth, float(removable.max(initial=0.0)))
+    if not max_depth > 0.0:  # a positive deposit the filters took to nothing: an underflow
+        raise LifecycleDivergence("the update would remove nothing of the mission's wear")
     n = scale_factor(max_depth, update_rule.threshold_mm)
     remaining_km = stop_rules.max_mileage_km - state.mileage_km
     n = max(1, min(n, int(remaining_km // wear.length_km)))

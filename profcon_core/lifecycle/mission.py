@@ -327,8 +327,11 @@ class WearMission(MissionSettings):
 def _check_front_back_symmetric(vehicle: VehicleModel) -> None:
     """Refuse to turn a vehicle whose wheelsets are not symmetric front to back.
 
-    Turning relabels the wheels of the same model, which is the turned vehicle only if its
-    wheelsets sit at mirrored positions with mirrored static loads.
+    Turning relabels the wheels of the same model, which is the turned vehicle only if the
+    model is symmetric front to back. This checks the wheelsets' positions and static loads;
+    the suspension elements are taken to follow them, as they do in every model
+    :func:`~profcon_core.dynamics.build_vehicle_model` builds (one bogie definition for both
+    bogies, mirrored attachment points). A hand-built model must be symmetric itself.
     """
     n = vehicle.n_wheelsets
     position = np.asarray(vehicle.longitudinal_position_m[:n], dtype=np.float64)

@@ -25,7 +25,7 @@ from profcon_core.dynamics import build_vehicle_model
 from profcon_core.geometry import equivalent_conicity_of_pair
 from profcon_core.lifecycle import loop
 from profcon_core.lifecycle.deposit import LocalContactOptions
-from profcon_core.lifecycle.documents import stop_rules_from_spec
+from profcon_core.lifecycle.documents import STATE_FORMAT, stop_rules_from_spec
 from profcon_core.lifecycle.mission import WearMission
 from profcon_core.lifecycle.rig import RollerRigMission, rig_mission_from_spec
 from profcon_core.lifecycle.state import LifecycleState, WheelState
@@ -42,12 +42,6 @@ from profcon_core.track.irregularities import IrregularitySpec
 from profcon_core.units import STANDARD_GRAVITY_M_PER_S2
 from profcon_core.vehicle import VehicleParameters, vehicle_preset
 from profcon_core.wear.law import R8T_ON_UIC60_900A, RegimeWearLaw, WearRegime
-
-STATE_FORMAT = "profcon-lifecycle/3"
-"""Tag of the state documents of this module. Raised whenever a change alters what an
-iteration computes, so that a checkpoint is never continued under other physics: /2 is the
-triangular moving average and the single multi-Hertz approach solver (session 4), /3 the
-update threshold on the depth the update removes (session 5)."""
 
 CONICITY_AMPLITUDE_MM = 3.0
 """Amplitude at which the equivalent conicity is recorded (EN 15302 practice). [mm]"""

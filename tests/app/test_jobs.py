@@ -159,6 +159,38 @@ def test_an_extended_job_goes_on_as_if_submitted_with_the_new_rules(factory: Any
     assert _history(factory, job) == _history(factory, reference)
 
 
+def test_an_extension_keeps_the_rules_it_does_not_name_and_drops_a_late_cancel(
+    factory: Any,
+) -> None:
+    job = _add_job(factory, stop={"max_iterations": 4, "sd_min_mm": 30.0})
+    _run_to_end(factory, job)
+    with factory.begin() as session:  # a cancel that arrived during the last iteration
+        session.execute(
+            update(Simulation).where(Simulation.id == job).values(cancel_requested=True)
+        )
+    _extend(factory, job, max_iterations=5)
+    assert _run_to_end(factory, job) == [Outcome.DONE]
+    with factory() as session:
+        row = session.get(Simulation, job)
+        assert (row.status, row.iteration) == ("succeeded", 5)
+        assert row.spec["stop"]["sd_min_mm"] == 30.0 and row.spec["stop"]["max_iterations"] == 5
+
+
+def test_a_checkpoint_of_an_earlier_state_format_is_not_extended(factory: Any) -> None:
+    job = _add_job(factory)
+    _run_to_end(factory, job)
+    with factory.begin() as session:
+        old = {"format": "profcon-lifecycle/2", "iteration": 4}
+        session.execute(
+            update(Simulation).where(Simulation.id == job).values(state=pack_state(old))
+        )
+    with pytest.raises(ProblemError) as refused:
+        _extend(factory, job, max_iterations=9)
+    assert refused.value.status == 409 and "profcon-lifecycle/2" in refused.value.detail
+    with factory() as session:
+        assert session.get(Simulation, job).status == "succeeded"  # left as it was
+
+
 def test_a_tighter_rule_ends_an_extended_job_at_once(factory: Any) -> None:
     job = _add_job(factory, stop={"max_iterations": 4, "max_mileage_km": 1e6})
     _run_to_end(factory, job)
@@ -168,7 +200,10 @@ def test_a_tighter_rule_ends_an_extended_job_at_once(factory: Any) -> None:
     with factory() as session:
         row = session.get(Simulation, job)
         assert (row.status, row.iteration, row.finish_reason) == ("succeeded", 4, "max_mileage")
-    assert _history(factory, job) == before  # nothing run, nothing lost
+    after = _history(factory, job)
+    assert after[:-1] == before[:-1]  # nothing run, nothing lost
+    assert before[-1][2]["stop_reason"] == "max_iterations"
+    assert after[-1][2] == {**before[-1][2], "stop_reason": "max_mileage"}  # what stops it now
 
 
 def test_only_a_job_stopped_by_a_rule_can_be_extended(factory: Any) -> None:

@@ -96,6 +96,29 @@ def test_a_record_written_after_the_last_checkpoint_is_not_kept_twice(
     assert records[-1]["mileage_km"] == json.loads(lines[-1])["mileage_km"]  # the same update
 
 
+def test_a_run_stopped_on_no_wear_resumes_with_its_history_unchanged(
+    quick_run: Path, tmp_path: Path
+) -> None:
+    # a "no_wear" stop leaves the state at its last update and records the empty mission one
+    # past it (loop.step); resuming changes neither
+    out = tmp_path / "run"
+    out.mkdir()
+    state = json.loads((quick_run / "state.json").read_text())
+    state["loop"]["stop_reason"] = "no_wear"
+    (out / "state.json").write_text(json.dumps(state))
+    records = [json.loads(line) for line in (quick_run / "history.jsonl").read_text().splitlines()]
+    records[-1] |= {"stop_reason": None}
+    empty = {**records[-1], "iteration": 4, "n": 0, "wheels": [], "stop_reason": "no_wear"}
+    lines = [json.dumps(r) for r in [*records, empty]]
+    (out / "history.jsonl").write_text("\n".join(lines) + "\n")
+    path = tmp_path / "quick.json"
+    path.write_text((REPO / "examples" / "quick.json").read_text())
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(out), "--resume", "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "stopped: no_wear after 3 updates" in result.output
+    assert (out / "history.jsonl").read_text().splitlines() == lines
+
+
 def test_a_tighter_rule_on_resume_is_recorded(quick_run: Path, tmp_path: Path) -> None:
     spec = json.loads((REPO / "examples" / "quick.json").read_text())
     out = tmp_path / "run"

@@ -188,6 +188,12 @@ def cancel_simulation_alias(
     response_model=SimulationPublic,
     responses={**ACCEPTED, **problems(404, 409, 429, *STANDARD)},
 )
+@router.post(  # the same, for clients that cannot send a colon
+    "/simulations/{simulation_id}/extend",
+    status_code=202,
+    response_model=SimulationPublic,
+    include_in_schema=False,
+)
 def extend_simulation(
     simulation_id: SimId,
     body: SimulationExtend,
@@ -206,26 +212,6 @@ def extend_simulation(
         status_code=202,
         headers={"Location": f"/api/v1/simulations/{job.id}", "Retry-After": "2"},
     )
-
-
-@router.post(
-    "/simulations/{simulation_id}/extend",
-    tags=["simulations"],
-    status_code=202,
-    response_model=SimulationPublic,
-    responses={**ACCEPTED, **problems(404, 409, 429, *STANDARD)},
-    include_in_schema=False,
-)
-def extend_simulation_alias(
-    simulation_id: SimId,
-    body: SimulationExtend,
-    session: SessionDep,
-    owner: OwnerDep,
-    settings: SettingsDep,
-    dispatcher: DispatcherDep,
-) -> Response:
-    """Alias of ``:extend`` for clients that cannot send a colon."""
-    return extend_simulation(simulation_id, body, session, owner, settings, dispatcher)
 
 
 @router.get(

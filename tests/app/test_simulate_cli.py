@@ -46,12 +46,18 @@ def test_quick_json_writes_history_snapshots_summary_and_plots(quick_run: Path) 
         assert (quick_run / name).read_bytes().startswith(b"\x89PNG")
 
 
-def test_resume_continues_from_the_checkpoint(quick_run: Path, tmp_path: Path) -> None:
-    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+def _checkpoint_copy(quick_run: Path, tmp_path: Path) -> Path:
+    """A run directory holding only the quick run's checkpoint and history (no snapshots)."""
     out = tmp_path / "run"
     out.mkdir()
     for name in ("state.json", "history.jsonl"):
         (out / name).write_text((quick_run / name).read_text())
+    return out
+
+
+def test_resume_continues_from_the_checkpoint(quick_run: Path, tmp_path: Path) -> None:
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    out = _checkpoint_copy(quick_run, tmp_path)
     # another seed changes what the iterations compute: refused, naming the field
     reseeded = tmp_path / "reseeded.json"
     reseeded.write_text(json.dumps({**spec, "seed": spec.get("seed", 0) + 1}))
@@ -121,10 +127,7 @@ def test_a_run_stopped_on_no_wear_resumes_with_its_history_unchanged(
 
 def test_a_tighter_rule_on_resume_is_recorded(quick_run: Path, tmp_path: Path) -> None:
     spec = json.loads((REPO / "examples" / "quick.json").read_text())
-    out = tmp_path / "run"
-    out.mkdir()
-    for name in ("state.json", "history.jsonl"):
-        (out / name).write_text((quick_run / name).read_text())
+    out = _checkpoint_copy(quick_run, tmp_path)
     last = json.loads((quick_run / "history.jsonl").read_text().splitlines()[-1])
     spec["stop"]["max_mileage_km"] = last["mileage_km"]  # reached by the stored third update
     capped = tmp_path / "capped.json"

@@ -246,8 +246,9 @@ class StudyVariantPublic(BaseModel):
     finish_reason: str | None
     mileage_km: float = Field(description="Mileage reached [km].")
     life_km: dict[str, float | None] = Field(
-        description="First mileage at which each limit (sd_min, qr_min, sh_max, and "
-        "diameter_difference when the SPEC sets it) was reached [km]; null if not reached."
+        description="Mileage at which the first wheel reached each limit (sd_min, qr_min, "
+        "sh_max, and diameter_difference when the SPEC sets it), interpolated between the "
+        "records that bracket the crossing [km]; null if not reached."
     )
 
 

@@ -1,7 +1,7 @@
 """Re-profiling analysis of a stored run (``GET /simulations/{id}/maintenance``).
 
 Thin: reads the job's history, snapshots and SPEC, and calls
-:mod:`profcon_core.lifecycle.maintenance` (numpy only; the web process never imports numba).
+:mod:`profcon_core.lifecycle.maintenance`.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from app.problems import ProblemError
+from app.services.new_wheels import new_wheel_metrics, nominal_points
 from app.services.simulations import (
     all_snapshots,
     history,
@@ -19,37 +20,6 @@ from app.services.simulations import (
     no_iterations,
     spec_of,
 )
-from profcon_core.lifecycle import WheelMetrics
-
-
-def _nominal_points(spec: dict[str, Any]) -> np.ndarray:
-    from profcon_core.profiles import builtin
-
-    wheel = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
-    if "points" in wheel:
-        return np.asarray(wheel["points"], dtype=np.float64)
-    return np.asarray(builtin(str(wheel["builtin"]).lower()).points_mm)
-
-
-def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, WheelMetrics]:
-    """Sd, Sh, qR and the datum ordinate of the SPEC's new wheel profile, for each of ``wheels``.
-
-    Every wheel starts from the same nominal profile; the conicity of a lone wheel is not
-    defined (NaN). [mm]
-    """
-    from profcon_core.profiles import Profile, flange_parameters
-
-    new = flange_parameters(Profile(_nominal_points(spec), kind="wheel", source="profiles.wheel"))
-    return {
-        w: WheelMetrics(
-            sd_mm=new.sd_mm,
-            sh_mm=new.sh_mm,
-            qr_mm=new.qr_mm,
-            conicity=np.nan,
-            datum_z_mm=new.z_datum_mm,
-        )
-        for w in wheels
-    }
 
 
 def maintenance(
@@ -71,7 +41,7 @@ def maintenance(
     records = history_records(history(session, owner_id, simulation_id))
     if not records:
         raise no_iterations("the maintenance analysis")
-    nominal = _nominal_points(spec)
+    nominal = nominal_points(spec)
     wheels = sorted({w.wheel for r in records for w in r.wheels})
     initial = new_wheel_metrics(spec, wheels)
     limits = limit_mileages(records, initial, stop_rules_from_spec(spec))

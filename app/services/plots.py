@@ -9,8 +9,7 @@ The same three figures ``profcon simulate`` writes, by the same names:
   (0 km) on, with the SPEC's stop limits;
 - ``wear-regimes``: the removed mass per wear regime per 25,000 km, summed over the wheels.
 
-This module only turns stored rows into the core's inputs; numpy and matplotlib only (the web
-process never imports numba).
+This module only turns stored rows into the core's inputs.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from app.problems import ProblemError
-from app.services.maintenance import new_wheel_metrics
+from app.services.new_wheels import new_wheel_metrics
 from app.services.simulations import all_snapshots, history, history_rows, no_iterations, spec_of
 from profcon_core.lifecycle.documents import stop_rules_from_spec
 from profcon_core.lifecycle.plots import (

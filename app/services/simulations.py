@@ -28,17 +28,18 @@ from app.schemas import (
 )
 from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
+from app.services.new_wheels import new_wheel_metrics
 from app.spec import SimulationSpec, StopRules
 from profcon_core.lifecycle import loop, outputs
-from profcon_core.lifecycle.documents import STATE_FORMAT, record_from_document
+from profcon_core.lifecycle.documents import (
+    STATE_FORMAT,
+    record_from_document,
+    stop_rules_from_spec,
+)
+from profcon_core.lifecycle.maintenance import first_limit_mileages
 
 ACTIVE = ("queued", "running")
 API = "/api/v1"
-LIMITS = {
-    "sd_min": ("sd_mm", "sd_min_mm", -1),
-    "qr_min": ("qr_mm", "qr_min_mm", -1),
-    "sh_max": ("sh_mm", "sh_max_mm", 1),
-}
 
 
 def public(row: Simulation) -> SimulationPublic:
@@ -445,36 +446,21 @@ def _short(error: Exception) -> str:
 def life_to_limits(
     spec: dict[str, Any], records: list[dict[str, Any]], mileages: list[float]
 ) -> dict[str, float | None]:
-    """Return the first mileage at which each stop limit is reached by any wheel [km].
+    """Return the mileage at which the first wheel reaches each stop limit [km].
 
-    ``diameter_difference`` is there when the SPEC sets ``stop.diameter_difference_max_mm``:
-    the first record where a wheelset's two wheels differ by more (``loop.stop_check``).
+    The core's :func:`~profcon_core.lifecycle.maintenance.first_limit_mileages` on the stored
+    history rows: interpolated between the records that bracket the crossing, from the new
+    wheel at 0 km, as ``profcon simulate``'s ``summary.json`` gives them per wheel.
+    ``diameter_difference`` is there when the SPEC sets ``stop.diameter_difference_max_mm``.
     """
-    stop = spec.get("stop", {})
-    life: dict[str, float | None] = dict.fromkeys(LIMITS)
-    diameter_limit = stop.get("diameter_difference_max_mm")
-    if diameter_limit is not None:
-        life["diameter_difference"] = None
-    for record, mileage in zip(records, mileages, strict=True):
-        for name, (key, limit_key, sign) in LIMITS.items():
-            if life[name] is not None or limit_key not in stop:
-                continue
-            limit = float(stop[limit_key])
-            for wheel in record.get("wheels", []):
-                value = wheel.get(key)
-                if value is not None and (value - limit) * sign > 0:
-                    life[name] = mileage
-                    break
-        if diameter_limit is not None and life["diameter_difference"] is None:
-            wheels = record_from_document({"iteration": 0, "mileage_km": mileage, **record}).wheels
-            pairs = loop.wheelset_pairs([(w.wheel, w) for w in wheels])
-            # a row without the datum (an older record) has NaN there, which never exceeds
-            if any(
-                loop.diameter_difference_mm(a, b) > float(diameter_limit)
-                for (_, a), (_, b) in pairs
-            ):
-                life["diameter_difference"] = mileage
-    return life
+    iterations = [
+        record_from_document({"iteration": i, "mileage_km": mileage, **record})
+        for i, (record, mileage) in enumerate(zip(records, mileages, strict=True), start=1)
+    ]
+    wheels = sorted({w.wheel for r in iterations for w in r.wheels})
+    return first_limit_mileages(
+        iterations, new_wheel_metrics(spec, wheels), stop_rules_from_spec(spec)
+    )
 
 
 def study_public(session: Session, owner_id: str, study_id: str) -> StudyPublic:

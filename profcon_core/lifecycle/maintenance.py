@@ -97,6 +97,36 @@ def limit_mileages(
     return result
 
 
+def first_limit_mileages(
+    records: Sequence[IterationRecord],
+    initial: Mapping[str, WheelMetrics],
+    stop_rules: StopRules,
+) -> dict[str, float | None]:
+    """Mileage at which the first wheel reaches each limit: the vehicle's life to it.
+
+    The earliest over the wheels of :func:`limit_mileages` (interpolated the same way), so a
+    study's table and a run's summary agree.
+
+    Returns
+    -------
+    dict
+        ``{"sd_min": km or None, "qr_min": ..., "sh_max": ...}``, with
+        ``"diameter_difference"`` when ``stop_rules`` sets that limit; ``None`` means no wheel
+        reached it in the run. [km]
+    """
+    names = list(LIMITS)
+    if stop_rules.diameter_difference_max_mm is not None:
+        names.append("diameter_difference")
+    per_wheel = limit_mileages(records, initial, stop_rules)
+    return {
+        name: min(
+            (km for limits in per_wheel.values() if (km := limits.get(name)) is not None),
+            default=None,
+        )
+        for name in names
+    }
+
+
 def _first_crossing(mileage: Sequence[float], excess: Sequence[float]) -> float | None:
     """Mileage where ``excess`` first turns positive, interpolated linearly.
 

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
+from app.services.new_wheels import new_wheel_metrics
 from app.services.simulations import life_to_limits
+from profcon_core.lifecycle.documents import record_from_document, stop_rules_from_spec
+from profcon_core.lifecycle.maintenance import limit_mileages
+
+STOP = {"sd_min_mm": 22.0, "qr_min_mm": 6.5, "sh_max_mm": 36.0}
 
 
 def _row(sd: float, z_left: float, z_right: float) -> dict[str, Any]:
@@ -22,16 +29,35 @@ def _row(sd: float, z_left: float, z_right: float) -> dict[str, Any]:
     }
 
 
-def test_the_diameter_difference_is_listed_only_when_the_spec_sets_it() -> None:
-    # diameters at the datum differ by 2 |z_left - z_right|: 0.4 mm, then 1.2 mm; a 1 mm limit
-    # is first exceeded by the second row (the table gives the row's mileage, not interpolated)
-    rows = [_row(30.0, -0.1, -0.3), _row(21.0, -0.2, -0.8)]
+def test_the_table_interpolates_the_crossing_as_the_run_summary_does() -> None:
+    # the new S1002 wheel (0 km) starts at Sd 32.5 mm (EN 15313 nominal flange thickness);
+    # Sd 30 mm at 100 km, 21 mm at 200 km: 22 mm is crossed at 100 + (8 / 9) 100 km
+    rows = [_row(30.0, 0.0, 0.0), _row(21.0, 0.0, 0.0)]
     mileages = [100.0, 200.0]
-    stop = {"sd_min_mm": 22.0, "qr_min_mm": 6.5, "sh_max_mm": 36.0}
-    plain = life_to_limits({"stop": stop}, rows, mileages)
-    assert plain == {"sd_min": 200.0, "qr_min": None, "sh_max": None}
-    ruled = life_to_limits({"stop": {**stop, "diameter_difference_max_mm": 1.0}}, rows, mileages)
-    assert ruled["diameter_difference"] == 200.0
+    life = life_to_limits({"stop": STOP}, rows, mileages)
+    assert life == {"sd_min": pytest.approx(100.0 + 800.0 / 9.0), "qr_min": None, "sh_max": None}
+    # the earliest wheel of the core's per-wheel figures (summary.json's life_to_limits_km)
+    spec = {"stop": STOP}
+    records = [
+        record_from_document({"iteration": i, "mileage_km": km, **r})
+        for i, (r, km) in enumerate(zip(rows, mileages, strict=True), start=1)
+    ]
+    per_wheel = limit_mileages(
+        records, new_wheel_metrics(spec, ["ws1-left", "ws1-right"]), stop_rules_from_spec(spec)
+    )
+    assert life["sd_min"] == per_wheel["ws1-left"]["sd_min"]
+    assert per_wheel["ws1-right"]["sd_min"] is None
+
+
+def test_the_diameter_difference_is_listed_only_when_the_spec_sets_it() -> None:
+    # diameters at the datum differ by 2 |z_left - z_right|: 0 mm new, 0.4 mm at 100 km,
+    # 1.2 mm at 200 km; a 1 mm limit is crossed at 100 + (0.6 / 0.8) 100 = 175 km
+    rows = [_row(30.0, -0.1, -0.3), _row(30.0, -0.2, -0.8)]
+    mileages = [100.0, 200.0]
+    plain = life_to_limits({"stop": STOP}, rows, mileages)
+    assert plain == {"sd_min": None, "qr_min": None, "sh_max": None}
+    ruled = life_to_limits({"stop": {**STOP, "diameter_difference_max_mm": 1.0}}, rows, mileages)
+    assert ruled["diameter_difference"] == pytest.approx(175.0)
     # a row stored before the datum was recorded never counts
     old = [{"wheels": [{k: v for k, v in w.items() if k != "datum_z_mm"} for w in r["wheels"]]}
            for r in rows]  # fmt: skip
@@ -40,4 +66,12 @@ def test_the_diameter_difference_is_listed_only_when_the_spec_sets_it() -> None:
         "qr_min": None,
         "sh_max": None,
         "diameter_difference": None,
+    }
+
+
+def test_a_job_without_records_has_no_life_to_any_limit() -> None:
+    assert life_to_limits({"stop": STOP}, [], []) == {
+        "sd_min": None,
+        "qr_min": None,
+        "sh_max": None,
     }

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 from profcon_core.lifecycle import IterationRecord, StopRules, WheelMetrics, WheelRecord
-from profcon_core.lifecycle.maintenance import limit_mileages, plan_reprofiling, turning_depth_mm
+from profcon_core.lifecycle.maintenance import (
+    first_limit_mileages,
+    limit_mileages,
+    plan_reprofiling,
+    turning_depth_mm,
+)
 
 
 def _record(
@@ -27,6 +32,27 @@ def test_limit_crossing_is_interpolated_between_iterations() -> None:
     # qR: 10 at 100 km, 6 at 200 km, limit 6.5 -> 100 + 3.5 / 4 * 100 = 187.5 km
     assert limits["w"]["qr_min"] == pytest.approx(187.5)
     assert limits["w"]["sh_max"] is None
+
+
+def test_the_vehicle_life_to_a_limit_is_its_earliest_wheel() -> None:
+    # wheel a: Sd 30 mm at 100 km, 20 mm at 200 km (22 mm crossed at 180 km); wheel b: 26 mm
+    # at 100 km, 18 mm at 200 km (crossed at 100 + 4 / 8 * 100 = 150 km): the vehicle's life to
+    # the Sd limit is 150 km, and no wheel reaches qR or Sh
+    def record(iteration: int, km: float, sd_a: float, sd_b: float) -> IterationRecord:
+        rows = tuple(
+            WheelRecord(name, sd, 28.0, 10.0, 0.2, 0.1, 0.0, 0.0, 0.0)
+            for name, sd in (("a", sd_a), ("b", sd_b))
+        )
+        return IterationRecord(iteration, km, 1, rows, 0.0)
+
+    records = [record(1, 100.0, 30.0, 26.0), record(2, 200.0, 20.0, 18.0)]
+    new = WheelMetrics(sd_mm=32.5, sh_mm=28.0, qr_mm=10.8, conicity=0.2)
+    life = first_limit_mileages(records, {"a": new, "b": new}, StopRules())
+    assert life == {"sd_min": pytest.approx(150.0), "qr_min": None, "sh_max": None}
+    ruled = first_limit_mileages(
+        records, {"a": new, "b": new}, StopRules(diameter_difference_max_mm=1.0)
+    )
+    assert "diameter_difference" in ruled
 
 
 def test_diameter_difference_crossing_is_interpolated_for_both_wheels() -> None:

@@ -1,0 +1,45 @@
+"""The figures of a SPEC's new wheel: the start of every limit's crossing and of the plots.
+
+The flange parameters are measured by :func:`profcon_core.profiles.flange_parameters`, whose
+kernels are compiled with numba: the web process loads them (from the on-disk cache) on the
+first request that needs a new wheel's figures.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from profcon_core.lifecycle import WheelMetrics
+
+
+def nominal_points(spec: dict[str, Any]) -> np.ndarray:
+    """Return the SPEC's new wheel profile, (n, 2) points (y, z). [mm]"""
+    from profcon_core.profiles import builtin
+
+    wheel = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
+    if "points" in wheel:
+        return np.asarray(wheel["points"], dtype=np.float64)
+    return np.asarray(builtin(str(wheel["builtin"]).lower()).points_mm)
+
+
+def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, WheelMetrics]:
+    """Sd, Sh, qR and the datum ordinate of the SPEC's new wheel profile, for each of ``wheels``.
+
+    Every wheel starts from the same nominal profile; the conicity of a lone wheel is not
+    defined (NaN). [mm]
+    """
+    from profcon_core.profiles import Profile, flange_parameters
+
+    new = flange_parameters(Profile(nominal_points(spec), kind="wheel", source="profiles.wheel"))
+    return {
+        w: WheelMetrics(
+            sd_mm=new.sd_mm,
+            sh_mm=new.sh_mm,
+            qr_mm=new.qr_mm,
+            conicity=np.nan,
+            datum_z_mm=new.z_datum_mm,
+        )
+        for w in wheels
+    }

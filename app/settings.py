@@ -79,6 +79,16 @@ class Settings(BaseSettings):
         ge=1,
         description="Processes of the embedded dispatcher's pool (embedded mode only).",
     )
+    job_threads: int = Field(
+        default=1,
+        ge=1,
+        le=64,
+        description="Mission cases one job's iteration runs at once (threads, in the worker or "
+        "embedded pool process that runs it). The results are the same for any value; more "
+        "threads shorten one job's iterations (a mission has about 10 cases). Lower the "
+        "worker's process concurrency to match: processes x job_threads should not exceed "
+        "the cores.",
+    )
     api_threads: int = Field(
         default=40,
         ge=1,

@@ -49,7 +49,11 @@ def _after_fork(**_kwargs: Any) -> None:
 
 def register(app: Celery, settings: Settings) -> None:
     """Register ``profcon.simulate`` on ``app``."""
-    runner = make_runner(settings.runner, fake_step_seconds=settings.fake_step_seconds)
+    runner = make_runner(
+        settings.runner,
+        fake_step_seconds=settings.fake_step_seconds,
+        threads=settings.job_threads,
+    )
     limits = JobLimits(lease_seconds=settings.lease_seconds, max_attempts=settings.max_attempts)
     url = settings.effective_database_url
     worker_id = new_worker_id()

@@ -84,6 +84,7 @@ def _default_dispatcher(settings: Settings) -> Dispatcher:
             workers=settings.local_workers,
             limits=JobLimits(settings.lease_seconds, settings.max_attempts),
             fake_step_seconds=settings.fake_step_seconds,
+            threads=settings.job_threads,
         )
     assert settings.broker_url is not None
     return CeleryDispatcher(

@@ -40,6 +40,7 @@ def run_in_child(
     database_url: str,
     runner_name: str,
     fake_step_seconds: float,
+    threads: int,
     lease_seconds: float,
     max_attempts: int,
     job_id: str,
@@ -49,7 +50,7 @@ def run_in_child(
         engine = make_engine(database_url)
         _CHILD_ENGINES[database_url] = (engine, make_session_factory(engine))
     factory = _CHILD_ENGINES[database_url][1]
-    runner = make_runner(runner_name, fake_step_seconds=fake_step_seconds)
+    runner = make_runner(runner_name, fake_step_seconds=fake_step_seconds, threads=threads)
     limits = JobLimits(lease_seconds=lease_seconds, max_attempts=max_attempts)
     return str(run_iteration(factory, runner, job_id, worker_id=new_worker_id(), limits=limits))
 
@@ -78,6 +79,8 @@ class LocalDispatcher:
         Process pool (default) or thread pool (in-process tests).
     fake_step_seconds : float
         Sleep per iteration of the fake runner. [s]
+    threads : int
+        Mission cases one iteration runs at once (``Settings.job_threads``).
     """
 
     def __init__(
@@ -90,6 +93,7 @@ class LocalDispatcher:
         poll_seconds: float = 0.5,
         executor: Literal["process", "thread"] = "process",
         fake_step_seconds: float = 0.0,
+        threads: int = 1,
     ) -> None:
         self.database_url = database_url
         self.runner_name = runner_name
@@ -98,6 +102,7 @@ class LocalDispatcher:
         self.poll_seconds = poll_seconds
         self.executor_kind = executor
         self.fake_step_seconds = fake_step_seconds
+        self.threads = threads
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -152,12 +157,15 @@ class LocalDispatcher:
                 self.database_url,
                 self.runner_name,
                 self.fake_step_seconds,
+                self.threads,
                 self.limits.lease_seconds,
                 self.limits.max_attempts,
                 job_id,
             )
         else:
-            runner = make_runner(self.runner_name, fake_step_seconds=self.fake_step_seconds)
+            runner = make_runner(
+                self.runner_name, fake_step_seconds=self.fake_step_seconds, threads=self.threads
+            )
 
             def one_iteration() -> str:
                 return str(run_iteration(self._factory, runner, job_id, limits=self.limits))

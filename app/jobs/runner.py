@@ -78,10 +78,17 @@ class LifecycleRunner:
     The module must provide ``initial_state(spec)``, ``step(state)``, ``finished(state)``,
     ``stop_wheel(state)`` and ``resume_state(state, spec)`` with the meaning given in this
     module's docstring. It is imported lazily, in the worker
-    process only, so the web process never imports numba.
+    process only, so the web process never imports numba for a job. ``threads``: the
+    mission cases one iteration runs at once (``Settings.job_threads``); the result is the
+    same for any value.
     """
 
     name = "lifecycle"
+
+    def __init__(self, threads: int = 1) -> None:
+        if threads < 1:
+            raise ValueError(f"threads must be >= 1, got {threads}")
+        self.threads = threads
 
     def _loop(self) -> Any:
         try:
@@ -111,7 +118,7 @@ class LifecycleRunner:
 
     def step(self, state: State) -> tuple[State, Record]:
         """Run one life-cycle iteration."""
-        new_state, record = self._loop().step(state)
+        new_state, record = self._loop().step(state, threads=self.threads)
         return new_state, record
 
     def finished(self, state: State) -> str | None:
@@ -134,7 +141,7 @@ class LifecycleRunner:
         return resumed
 
 
-def make_runner(name: str, *, fake_step_seconds: float = 0.0) -> Runner:
+def make_runner(name: str, *, fake_step_seconds: float = 0.0, threads: int = 1) -> Runner:
     """Return the runner called ``name`` ('lifecycle' or 'fake').
 
     Parameters
@@ -143,6 +150,9 @@ def make_runner(name: str, *, fake_step_seconds: float = 0.0) -> Runner:
         ``"lifecycle"`` (production) or ``"fake"`` (tests and service benchmarks only).
     fake_step_seconds : float
         Sleep per iteration of the fake runner. [s]
+    threads : int
+        Mission cases the life-cycle runner runs at once in one iteration (the fake runner
+        ignores it); the results are the same for any value.
 
     Returns
     -------
@@ -150,7 +160,7 @@ def make_runner(name: str, *, fake_step_seconds: float = 0.0) -> Runner:
         A new runner.
     """
     if name == "lifecycle":
-        return LifecycleRunner()
+        return LifecycleRunner(threads=threads)
     if name == "fake":
         from app.jobs.fake import FakeRunner
 

@@ -334,6 +334,27 @@ def test_make_runner_rejects_unknown_names() -> None:
         make_runner("magic")
 
 
+def test_the_real_runner_runs_the_mission_cases_in_the_threads_it_is_given(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Settings.job_threads reaches the core's step (which keeps the result the same for any
+    # number of threads: tests/core); a runner is never made with fewer than one thread
+    import profcon_core.lifecycle.runner as core_runner
+
+    seen: list[int] = []
+
+    def step(state: dict[str, Any], *, threads: int = 1) -> tuple[dict[str, Any], dict[str, Any]]:
+        seen.append(threads)
+        return state, {}
+
+    monkeypatch.setattr(core_runner, "step", step)
+    make_runner("lifecycle", threads=3).step({})
+    make_runner("lifecycle").step({})
+    assert seen == [3, 1]
+    with pytest.raises(ValueError, match="threads"):
+        make_runner("lifecycle", threads=0)
+
+
 def test_the_real_runner_resumes_under_new_stop_rules_only() -> None:
     # the core's resume_state (tested in tests/core) behind the service's protocol: a change
     # of anything but the stop rules is a terminal RunnerError naming the field

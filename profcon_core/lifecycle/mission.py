@@ -28,7 +28,8 @@ with the vehicle turned, each at half its share) or ``"alternate"`` (the vehicle
 every other iteration, as a shuttle turns at each terminus, at the cost of one run per case).
 Turned, the vehicle is the same model with its wheels relabelled: physical wheelset k of N
 runs as wheelset N + 1 − k, its left wheel on the right, which is exact for a vehicle that is
-symmetric front to back (checked on the wheelsets' positions and loads).
+symmetric front to back (checked on the bodies and the suspension elements:
+:func:`_check_front_back_symmetric`).
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ from profcon_core.lifecycle.deposit import (
     wheel_name,
 )
 from profcon_core.lifecycle.loop import LifecycleDivergence, MissionWear
-from profcon_core.lifecycle.state import LifecycleState, WheelState
+from profcon_core.lifecycle.state import FloatArray, LifecycleState, WheelState
 from profcon_core.track import Mission, MissionCase, RailGeometry
 
 RAIL_GEOMETRY_STREAM = 0x7261696C
@@ -327,22 +328,143 @@ class WearMission(MissionSettings):
 
 
 def _check_front_back_symmetric(vehicle: VehicleModel) -> None:
-    """Refuse to turn a vehicle whose wheelsets are not symmetric front to back.
+    """Refuse to turn a vehicle that is not symmetric front to back.
 
     Turning relabels the wheels of the same model, which is the turned vehicle only if the
-    model is symmetric front to back. This checks the wheelsets' positions and static loads;
-    the suspension elements are taken to follow them, as they do in every model
-    :func:`~profcon_core.dynamics.build_vehicle_model` builds (one bogie definition for both
-    bogies, mirrored attachment points). A hand-built model must be symmetric itself.
+    model is unchanged by a half turn about the vertical axis (x -> -x, y -> -y). Under it a
+    lateral displacement and a roll angle change sign and a yaw angle does not, so:
+
+    - wheelset k of N is wheelset N + 1 - k (positions mirrored, equal loads and inertias);
+    - every other body has a partner at the mirrored position with the same inertias;
+    - every suspension element has a partner between the partner bodies, in the same order,
+      on the same axis, with attachment points (-x, -y, z) and the same stiffness and damping.
+      Along x and y the relative displacement changes sign, so the partner's preload is the
+      negative and its non-linear table the odd mirror, f'(u) = -f(-u); along z they are equal.
+
+    Raises
+    ------
+    ValueError
+        Naming the first body or element without a partner.
     """
     n = vehicle.n_wheelsets
-    position = np.asarray(vehicle.longitudinal_position_m[:n], dtype=np.float64)
+    position = np.asarray(vehicle.longitudinal_position_m, dtype=np.float64)
     load = np.asarray(vehicle.static_wheel_load_n[:n], dtype=np.float64)
     if not (
-        np.allclose(position, -position[::-1], rtol=0.0, atol=1e-9)
+        np.allclose(position[:n], -position[:n][::-1], rtol=0.0, atol=1e-9)
         and np.allclose(load, load[::-1], rtol=1e-12, atol=0.0)
     ):
         raise ValueError(
             "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to back "
-            f"(wheelsets at {position.tolist()} m with static wheel loads {load.tolist()} N)"
+            f"(wheelsets at {position[:n].tolist()} m with static wheel loads {load.tolist()} N)"
         )
+    partner = _turned_bodies(vehicle)
+    _check_turned_elements(vehicle, partner)
+
+
+def _body_inertias(vehicle: VehicleModel, b: int) -> tuple[float, ...]:
+    return (
+        float(vehicle.mass_kg[b]),
+        float(vehicle.roll_inertia_kg_m2[b]),
+        float(vehicle.yaw_inertia_kg_m2[b]),
+        float(vehicle.spin_inertia_kg_m2[b]),
+    )
+
+
+def _turned_bodies(vehicle: VehicleModel) -> list[int]:
+    """Index of each body's partner in the turned vehicle (wheelset k <-> N + 1 - k)."""
+    n = vehicle.n_wheelsets
+    position = np.asarray(vehicle.longitudinal_position_m, dtype=np.float64)
+    names = vehicle.body_names
+    partner = [n - 1 - k for k in range(n)]
+    for b in range(n, n + vehicle.n_rigid):
+        matches = [
+            c
+            for c in range(n, n + vehicle.n_rigid)
+            if abs(position[c] + position[b]) <= 1e-9
+            and np.allclose(_body_inertias(vehicle, c), _body_inertias(vehicle, b), rtol=1e-12)
+        ]
+        if len(matches) != 1:
+            raise ValueError(
+                "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
+                f"back: body {names[b]!r} at {position[b]:g} m has "
+                f"{'no' if not matches else 'more than one'} partner of the same inertias at "
+                f"{-position[b]:g} m"
+            )
+        partner.append(matches[0])
+    for k in range(n):
+        if not np.allclose(
+            _body_inertias(vehicle, k), _body_inertias(vehicle, partner[k]), rtol=1e-12
+        ):
+            raise ValueError(
+                "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
+                f"back: {names[k]!r} and {names[partner[k]]!r} differ in mass or inertia"
+            )
+    return partner
+
+
+def _mirrored_table(vehicle: VehicleModel, t: int, odd: bool) -> tuple[FloatArray, FloatArray]:
+    m = int(vehicle.table_n[t])
+    x = np.asarray(vehicle.table_x[t, :m], dtype=np.float64)
+    f = np.asarray(vehicle.table_f[t, :m], dtype=np.float64)
+    return (-x[::-1], -f[::-1]) if odd else (x, f)
+
+
+def _check_turned_elements(vehicle: VehicleModel, partner: list[int]) -> None:
+    """Find each element's partner in the turned vehicle (see _check_front_back_symmetric)."""
+    names = vehicle.body_names
+    flip = np.array([-1.0, -1.0, 1.0])
+    count = len(vehicle.element_i)
+    for e in range(count):
+        i, j, axis = (
+            int(vehicle.element_i[e]),
+            int(vehicle.element_j[e]),
+            int(vehicle.element_axis[e]),
+        )
+        odd = axis in (0, 1)  # along x and y the relative displacement changes sign
+        want_i = partner[i]
+        want_j = partner[j] if j >= 0 else j
+        kind = int(vehicle.element_nonlinear_kind[e])
+        found = False
+        for c in range(count):
+            if not (
+                int(vehicle.element_i[c]) == want_i
+                and int(vehicle.element_j[c]) == want_j
+                and int(vehicle.element_axis[c]) == axis
+                and int(vehicle.element_nonlinear_kind[c]) == kind
+                and np.allclose(
+                    vehicle.element_point_i_m[c], flip * vehicle.element_point_i_m[e], atol=1e-9
+                )
+                and np.allclose(
+                    vehicle.element_point_j_m[c], flip * vehicle.element_point_j_m[e], atol=1e-9
+                )
+                and np.isclose(
+                    vehicle.element_stiffness[c], vehicle.element_stiffness[e], rtol=1e-12
+                )
+                and np.isclose(vehicle.element_damping[c], vehicle.element_damping[e], rtol=1e-12)
+                and np.isclose(
+                    vehicle.element_preload_n[c],
+                    (-1.0 if odd else 1.0) * vehicle.element_preload_n[e],
+                    rtol=1e-12,
+                    atol=1e-9,
+                )
+            ):
+                continue
+            if kind > 0:
+                x_e, f_e = _mirrored_table(vehicle, int(vehicle.element_table[e]), odd)
+                x_c, f_c = _mirrored_table(vehicle, int(vehicle.element_table[c]), False)
+                if x_e.shape != x_c.shape or not (
+                    np.allclose(x_c, x_e, rtol=1e-12, atol=1e-12)
+                    and np.allclose(f_c, f_e, rtol=1e-12, atol=1e-9)
+                ):
+                    continue
+            found = True
+            break
+        if not found:
+            other = names[j] if j >= 0 else "the ground"
+            raise ValueError(
+                "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
+                f"back: suspension element {e} ({names[i]!r} to {other!r}, axis "
+                f"{'xyz'[axis]}) has no partner between {names[want_i]!r} and "
+                f"{names[want_j] if want_j >= 0 else 'the ground'!r} with its attachment "
+                "points mirrored (-x, -y, z) and the same characteristics"
+            )

@@ -1,0 +1,145 @@
+"""Convergence of a life in one numerical setting: the same SPEC run at several of its values.
+
+``python -m bench.convergence --set update.threshold_mm=0.05,0.1,0.2,0.3 --km 40000`` runs
+``examples/direttissima_etr500.json`` (or ``--spec``) once per value of the field, each with
+``profcon simulate`` to the mileage cap (resumable: a run interrupted, or asked for again with a
+larger cap, goes on where it stopped), and prints, at each of ``--marks``, what a life is
+judged by: the profile updates taken, the mass removed from all wheels, the deepest wear of
+any wheel and the largest diameter difference of a wheelset at the tread datum; then how each
+run ended and its life to each limit. The figures go to ``bench/results/convergence.json``
+under the field's name. Used for the update threshold and the RK4 step (``numerics.step_s``);
+``seed`` gives the spread that the irregular track alone makes, to judge the others by.
+
+Usage::
+
+    python -m bench.convergence --set FIELD=V1,V2,... [--spec SPEC] [--km KM]
+        [--marks KM,KM,...] [--threads N] [--work DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from bench.validation import EXAMPLES, ROOT, Case, run_case
+
+RESULTS = ROOT / "bench" / "results" / "convergence.json"
+WORK = ROOT / "build" / "convergence"
+MILEAGE_SLACK_KM = 1.5
+"""A run capped at ``km`` ends within a kilometre or so of it (a whole number of missions)."""
+
+
+def _value(text: str) -> Any:
+    """Parse a value of the command line: JSON (numbers, true, null), else the text itself."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def variant_cases(spec: dict[str, Any], field: str, values: Sequence[Any], km: float) -> list[Case]:
+    """One case per value: ``spec`` with ``field`` set to it and the mileage cap ``km``."""
+    from profcon_core.lifecycle.studies import set_field
+
+    cases = []
+    for value in values:
+        document = set_field(spec, field, value)
+        document["stop"] = dict(document.get("stop") or {}, max_mileage_km=float(km))
+        document["name"] = f"Convergence study: {field} = {value}"
+        cases.append(Case(f"{field}={value}", f"{field} = {value}", document))
+    return cases
+
+
+def figures_at(records: Sequence[dict[str, Any]], km: float) -> dict[str, float] | None:
+    """Return updates, removed mass [kg], deepest wear and largest diameter difference [mm].
+
+    At ``km``, counting the update that lands within ``MILEAGE_SLACK_KM`` past it.
+
+    ``None`` when the run did not reach ``km``. The diameter difference of a wheelset is
+    ``2 |z_left - z_right|`` of its wheels' ordinates at the tread datum (``datum_z_mm``).
+    """
+    if not records or records[-1]["mileage_km"] < km - MILEAGE_SLACK_KM:
+        return None
+    upto = [r for r in records if r["mileage_km"] <= km + MILEAGE_SLACK_KM]
+    last = upto[-1]
+    datum = {w["wheel"]: w.get("datum_z_mm") for w in last["wheels"]}
+    differences = [
+        2.0 * abs(datum[name] - datum[name.replace("-left", "-right")])
+        for name in datum
+        if name.endswith("-left")
+        and datum[name] is not None
+        and datum.get(name.replace("-left", "-right")) is not None
+    ]
+    return {
+        "updates": len(upto),
+        "removed_mass_kg": sum(sum(w["mass_g"].values()) for r in upto for w in r["wheels"])
+        / 1000.0,
+        "deepest_wear_mm": max(float(w["max_depth_mm"]) for w in last["wheels"]),
+        "largest_diameter_difference_mm": max(differences, default=float("nan")),
+    }
+
+
+def _cell(figures: dict[str, float] | None) -> str:
+    if figures is None:
+        return "—"
+    return (
+        f"{figures['updates']}, {figures['removed_mass_kg']:.2f} kg, "
+        f"{figures['deepest_wear_mm']:.2f} mm, {figures['largest_diameter_difference_mm']:.2f} mm"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the study and print its table (markdown)."""
+    parser = argparse.ArgumentParser(prog="python -m bench.convergence", description=__doc__)
+    parser.add_argument("--set", required=True, metavar="FIELD=V1,V2,...", dest="setting")
+    parser.add_argument("--spec", type=Path, default=EXAMPLES / "direttissima_etr500.json")
+    parser.add_argument("--km", type=float, default=40_000.0, help="mileage cap of every run")
+    parser.add_argument("--marks", default=None, help="mileages of the table [km]")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--work", type=Path, default=WORK)
+    args = parser.parse_args(argv)
+    field, _, listed = args.setting.partition("=")
+    if not field or not listed:
+        parser.error("--set must be FIELD=V1,V2,...")
+    values = [_value(v) for v in listed.split(",")]
+    marks = (
+        [float(m) for m in args.marks.split(",")]
+        if args.marks
+        else [args.km * k / 4.0 for k in range(1, 5)]
+    )
+    spec = json.loads(args.spec.read_text(encoding="utf-8"))
+    rows = []
+    for value, case in zip(values, variant_cases(spec, field, values, args.km), strict=True):
+        out = run_case(case, args.work / field, args.threads)
+        records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+        rows.append(
+            {
+                "value": value,
+                "at_km": {f"{m:.0f}": figures_at(records, m) for m in marks},
+                "stop_reason": summary["stop_reason"],
+                "stop_wheel": summary.get("stop_wheel"),
+                "mileage_km": summary["mileage_km"],
+                "updates": summary["iterations"],
+                "update_wall_time_s": sum(float(r["wall_time_s"]) for r in records),
+            }
+        )
+    header = " | ".join(f"{m:,.0f} km" for m in marks)
+    print(f"Updates, removed mass, deepest wear, largest diameter difference ({args.spec.name})")  # noqa: T201
+    print(f"| {field} | {header} | run ends |")  # noqa: T201
+    print("|---" * (len(marks) + 2) + "|")  # noqa: T201
+    for row in rows:
+        cells = " | ".join(_cell(row["at_km"][f"{m:.0f}"]) for m in marks)
+        end = f"`{row['stop_reason']}` at {row['mileage_km']:,.0f} km, {row['updates']} updates"
+        print(f"| {row['value']} | {cells} | {end} |")  # noqa: T201
+    results = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+    results[f"{args.spec.name}:{field}"] = {"cap_km": args.km, "runs": rows}
+    RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

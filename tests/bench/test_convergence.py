@@ -1,0 +1,44 @@
+"""The convergence study's figures, read from a run's history records."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from bench.convergence import figures_at, variant_cases
+
+
+def _record(km: float, masses_g: tuple[float, float], z: tuple[float, float], depth: float) -> Any:
+    return {
+        "mileage_km": km,
+        "wheels": [
+            {"wheel": "ws1-left", "max_depth_mm": depth, "datum_z_mm": z[0],
+             "mass_g": {"mild": masses_g[0], "intermediate": 0.0, "severe": 0.0}},
+            {"wheel": "ws1-right", "max_depth_mm": 0.5 * depth, "datum_z_mm": z[1],
+             "mass_g": {"mild": masses_g[1], "intermediate": 0.0, "severe": 0.0}},
+        ],
+    }  # fmt: skip
+
+
+def test_figures_count_the_updates_and_sum_the_mass_to_the_mark() -> None:
+    records = [
+        _record(400.0, (300.0, 200.0), (-0.1, -0.1), 0.1),
+        _record(1000.8, (600.0, 400.0), (-0.2, -0.5), 0.2),  # lands just past the mark
+        _record(1600.0, (700.0, 700.0), (-0.3, -0.9), 0.3),
+    ]
+    at = figures_at(records, 1000.0)
+    assert at is not None
+    assert at["updates"] == 2
+    assert at["removed_mass_kg"] == pytest.approx(1.5)  # 0.5 + 1.0 kg
+    assert at["deepest_wear_mm"] == pytest.approx(0.2)
+    assert at["largest_diameter_difference_mm"] == pytest.approx(0.6)  # 2 |-0.2 - -0.5|
+    assert figures_at(records, 2000.0) is None  # not reached
+
+
+def test_each_value_is_one_case_with_the_cap() -> None:
+    spec = {"name": "base", "update": {"threshold_mm": 0.1}, "stop": {"sd_min_mm": 22.0}}
+    cases = variant_cases(spec, "update.threshold_mm", [0.05, 0.2], 40_000.0)
+    assert [c.spec["update"]["threshold_mm"] for c in cases] == [0.05, 0.2]
+    assert all(c.spec["stop"] == {"sd_min_mm": 22.0, "max_mileage_km": 40_000.0} for c in cases)
+    assert spec["update"]["threshold_mm"] == 0.1  # the base is not changed

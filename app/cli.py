@@ -6,6 +6,7 @@ Heavy imports (numba, FastAPI, Celery) happen inside the commands that need them
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -185,6 +186,14 @@ def worker(
     if not settings.broker_url:
         typer.echo("profcon: set PROFCON_BROKER_URL (Redis) to run workers", err=True)
         raise typer.Exit(code=2)
+    cores = os.cpu_count() or 1
+    if concurrency * settings.job_threads > cores:
+        typer.echo(
+            f"profcon: warning: {concurrency} worker processes x PROFCON_JOB_THREADS="
+            f"{settings.job_threads} threads exceed the {cores} cores; iterations will run "
+            "slower than on fewer processes or threads",
+            err=True,
+        )
     app = create_celery(settings)
     install_reaper(app, settings)
     if settings.runner == "lifecycle":

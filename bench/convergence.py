@@ -6,14 +6,17 @@
 larger cap, goes on where it stopped), and prints, at each of ``--marks``, what a life is
 judged by: the profile updates taken, the mass removed from all wheels, the deepest wear of
 any wheel and the largest diameter difference of a wheelset at the tread datum; then how each
-run ended and its life to each limit. The figures go to ``bench/results/convergence.json``
-under the field's name. Used for the update threshold and the RK4 step (``numerics.step_s``);
-``seed`` gives the spread that the irregular track alone makes, to judge the others by.
+run ended and the mileage at which the first wheel reached each limit. The figures go to
+``bench/results/convergence.json`` under the SPEC's and the field's names (a value run again
+replaces its entry). ``--validation-case`` starts from a case of :mod:`bench.validation`
+instead (e.g. ``rail-inclination-spread``, the life that reaches a limit). Used for the update
+threshold and the RK4 step (``numerics.step_s``); ``seed`` gives the spread that the irregular
+track alone makes, to judge the others by.
 
 Usage::
 
-    python -m bench.convergence --set FIELD=V1,V2,... [--spec SPEC] [--km KM]
-        [--marks KM,KM,...] [--threads N] [--work DIR]
+    python -m bench.convergence --set FIELD=V1,V2,... [--spec SPEC | --validation-case NAME]
+        [--km KM] [--marks KM,KM,...] [--threads N] [--work DIR]
 """
 
 from __future__ import annotations
@@ -56,29 +59,38 @@ def variant_cases(spec: dict[str, Any], field: str, values: Sequence[Any], km: f
 def figures_at(records: Sequence[dict[str, Any]], km: float) -> dict[str, float] | None:
     """Return updates, removed mass [kg], deepest wear and largest diameter difference [mm].
 
-    At ``km``, counting the update that lands within ``MILEAGE_SLACK_KM`` past it.
-
-    ``None`` when the run did not reach ``km``. The diameter difference of a wheelset is
-    ``2 |z_left - z_right|`` of its wheels' ordinates at the tread datum (``datum_z_mm``).
+    At ``km``, counting the update that lands within ``MILEAGE_SLACK_KM`` past it; ``None``
+    when the run did not reach ``km``. The diameter difference of a wheelset is the core's
+    :func:`~profcon_core.lifecycle.loop.diameter_difference_mm` of its two wheels.
     """
+    from profcon_core.lifecycle.documents import record_from_document
+    from profcon_core.lifecycle.loop import diameter_difference_mm, wheelset_pairs
+
     if not records or records[-1]["mileage_km"] < km - MILEAGE_SLACK_KM:
         return None
     upto = [r for r in records if r["mileage_km"] <= km + MILEAGE_SLACK_KM]
-    last = upto[-1]
-    datum = {w["wheel"]: w.get("datum_z_mm") for w in last["wheels"]}
-    differences = [
-        2.0 * abs(datum[name] - datum[name.replace("-left", "-right")])
-        for name in datum
-        if name.endswith("-left")
-        and datum[name] is not None
-        and datum.get(name.replace("-left", "-right")) is not None
-    ]
+    last = record_from_document(upto[-1])
+    pairs = wheelset_pairs([(w.wheel, w) for w in last.wheels])
+    differences = [diameter_difference_mm(left, right) for (_, left), (_, right) in pairs]
     return {
         "updates": len(upto),
         "removed_mass_kg": sum(sum(w["mass_g"].values()) for r in upto for w in r["wheels"])
         / 1000.0,
-        "deepest_wear_mm": max(float(w["max_depth_mm"]) for w in last["wheels"]),
+        "deepest_wear_mm": max(w.max_depth_mm for w in last.wheels),
         "largest_diameter_difference_mm": max(differences, default=float("nan")),
+    }
+
+
+def vehicle_life_km(summary: dict[str, Any]) -> dict[str, float | None]:
+    """Mileage at which the first wheel reaches each limit, from ``summary.json``. [km]"""
+    per_wheel = summary["life_to_limits_km"]
+    names = sorted({name for limits in per_wheel.values() for name in limits})
+    return {
+        name: min(
+            (km for limits in per_wheel.values() if (km := limits.get(name)) is not None),
+            default=None,
+        )
+        for name in names
     }
 
 
@@ -96,6 +108,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.convergence", description=__doc__)
     parser.add_argument("--set", required=True, metavar="FIELD=V1,V2,...", dest="setting")
     parser.add_argument("--spec", type=Path, default=EXAMPLES / "direttissima_etr500.json")
+    parser.add_argument(
+        "--validation-case",
+        default=None,
+        help="start from a case of bench.validation instead of --spec (e.g. "
+        "rail-inclination-spread)",
+    )
     parser.add_argument("--km", type=float, default=40_000.0, help="mileage cap of every run")
     parser.add_argument("--marks", default=None, help="mileages of the table [km]")
     parser.add_argument("--threads", type=int, default=1)
@@ -110,16 +128,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.marks
         else [args.km * k / 4.0 for k in range(1, 5)]
     )
-    spec = json.loads(args.spec.read_text(encoding="utf-8"))
+    if args.validation_case:
+        from bench.validation import service_cases
+
+        known = {case.name: case for case in service_cases(None)}
+        if args.validation_case not in known:
+            parser.error(f"--validation-case must be one of {', '.join(known)}")
+        spec = known[args.validation_case].spec
+        source = args.validation_case
+    else:
+        spec = json.loads(args.spec.read_text(encoding="utf-8"))
+        source = args.spec.name
     rows = []
     for value, case in zip(values, variant_cases(spec, field, values, args.km), strict=True):
-        out = run_case(case, args.work / field, args.threads)
+        out = run_case(case, args.work / source / field, args.threads)
         records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
         summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
         rows.append(
             {
                 "value": value,
                 "at_km": {f"{m:.0f}": figures_at(records, m) for m in marks},
+                "life_km": vehicle_life_km(summary),
                 "stop_reason": summary["stop_reason"],
                 "stop_wheel": summary.get("stop_wheel"),
                 "mileage_km": summary["mileage_km"],
@@ -128,15 +157,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             }
         )
     header = " | ".join(f"{m:,.0f} km" for m in marks)
-    print(f"Updates, removed mass, deepest wear, largest diameter difference ({args.spec.name})")  # noqa: T201
-    print(f"| {field} | {header} | run ends |")  # noqa: T201
-    print("|---" * (len(marks) + 2) + "|")  # noqa: T201
+    print(f"Updates, removed mass, deepest wear, largest diameter difference ({source})")  # noqa: T201
+    print(f"| {field} | {header} | run ends | life to each limit |")  # noqa: T201
+    print("|---" * (len(marks) + 3) + "|")  # noqa: T201
     for row in rows:
         cells = " | ".join(_cell(row["at_km"][f"{m:.0f}"]) for m in marks)
         end = f"`{row['stop_reason']}` at {row['mileage_km']:,.0f} km, {row['updates']} updates"
-        print(f"| {row['value']} | {cells} | {end} |")  # noqa: T201
+        life = ", ".join(
+            f"{name} {km:,.0f} km" for name, km in row["life_km"].items() if km is not None
+        )
+        print(f"| {row['value']} | {cells} | {end} | {life or 'none reached'} |")  # noqa: T201
     results = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
-    results[f"{args.spec.name}:{field}"] = {"cap_km": args.km, "runs": rows}
+    study = results.setdefault(f"{source}:{field}", {"runs": []})
+    # a run asked for again replaces its earlier entry; other values are kept
+    kept = [r for r in study["runs"] if r["value"] not in values]
+    study["runs"] = sorted(kept + rows, key=lambda r: json.dumps(r["value"]))
+    study["cap_km"] = args.km
     RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     return 0
 

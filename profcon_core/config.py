@@ -40,6 +40,13 @@ GEOMETRY_TOLERANCE_MM = 1e-9
 ROOT_TOLERANCE = 1e-12
 """Relative tolerance of scalar root finding (Hertz eccentricity, contact search) [-]."""
 
+MODEL_POSITION_TOLERANCE_M = 1e-9
+"""Positions and attachment points of a vehicle model closer than this are equal [m]."""
+
+MODEL_VALUE_RTOL = 1e-12
+"""Relative tolerance of a vehicle model's masses, inertias, stiffnesses, dampings, preloads and
+tables taken as equal (the front-to-back symmetry check) [-]."""
+
 WEAR_UPDATE_THRESHOLD_MM = 0.1
 """Default maximum wear depth between two profile updates [mm] (Braghin et al. 2006, §4.4)."""
 

@@ -39,6 +39,7 @@ _CHILD_ENGINES: dict[str, tuple[Engine, sessionmaker[Session]]] = {}
 def run_in_child(
     database_url: str,
     runner_name: str,
+    *,
     fake_step_seconds: float,
     threads: int,
     lease_seconds: float,
@@ -156,11 +157,11 @@ class LocalDispatcher:
                 run_in_child,
                 self.database_url,
                 self.runner_name,
-                self.fake_step_seconds,
-                self.threads,
-                self.limits.lease_seconds,
-                self.limits.max_attempts,
-                job_id,
+                fake_step_seconds=self.fake_step_seconds,
+                threads=self.threads,
+                lease_seconds=self.limits.lease_seconds,
+                max_attempts=self.limits.max_attempts,
+                job_id=job_id,
             )
         else:
             runner = make_runner(

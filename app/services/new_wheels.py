@@ -7,6 +7,8 @@ first request that needs a new wheel's figures.
 
 from __future__ import annotations
 
+import json
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -28,11 +30,16 @@ def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, Whee
     """Sd, Sh, qR and the datum ordinate of the SPEC's new wheel profile, for each of ``wheels``.
 
     Every wheel starts from the same nominal profile; the conicity of a lone wheel is not
-    defined (NaN). [mm]
-    """
-    from profcon_core.profiles import Profile, flange_parameters
+    defined (NaN). Measured once per profile and process (a study table asks for every job).
+    [mm]
 
-    new = flange_parameters(Profile(nominal_points(spec), kind="wheel", source="profiles.wheel"))
+    Raises
+    ------
+    ValueError
+        The profile cannot be measured (:class:`~profcon_core.profiles.ProfileError`).
+    """
+    wheel = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
+    new = _flange_parameters(json.dumps(wheel, sort_keys=True))
     return {
         w: WheelMetrics(
             sd_mm=new.sd_mm,
@@ -43,3 +50,11 @@ def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, Whee
         )
         for w in wheels
     }
+
+
+@lru_cache(maxsize=32)
+def _flange_parameters(wheel_json: str) -> Any:
+    from profcon_core.profiles import Profile, flange_parameters
+
+    points = nominal_points({"profiles": {"wheel": json.loads(wheel_json)}})
+    return flange_parameters(Profile(points, kind="wheel", source="profiles.wheel"))

@@ -449,18 +449,35 @@ def life_to_limits(
     """Return the mileage at which the first wheel reaches each stop limit [km].
 
     The core's :func:`~profcon_core.lifecycle.maintenance.first_limit_mileages` on the stored
-    history rows: interpolated between the records that bracket the crossing, from the new
-    wheel at 0 km, as ``profcon simulate``'s ``summary.json`` gives them per wheel.
-    ``diameter_difference`` is there when the SPEC sets ``stop.diameter_difference_max_mm``.
+    history rows (``records``, with their ``mileages`` column): interpolated between the
+    records that bracket the crossing, from the new wheel at 0 km, as ``profcon simulate``'s
+    ``summary.json`` gives them per wheel. ``diameter_difference`` is there when the SPEC sets
+    ``stop.diameter_difference_max_mm``. A new wheel that cannot be measured (the job failed
+    on it) leaves the first stretch out; figures a row lacks are NaN and never cross.
     """
+    rules = stop_rules_from_spec(spec)
     iterations = [
-        record_from_document({"iteration": i, "mileage_km": mileage, **record})
+        record_from_document(
+            {
+                "wheels": [w for w in record.get("wheels") or [] if "wheel" in w],
+                "iteration": i,
+                "mileage_km": mileage,
+            }
+        )
         for i, (record, mileage) in enumerate(zip(records, mileages, strict=True), start=1)
     ]
     wheels = sorted({w.wheel for r in iterations for w in r.wheels})
-    return first_limit_mileages(
-        iterations, new_wheel_metrics(spec, wheels), stop_rules_from_spec(spec)
-    )
+    if not wheels:
+        return first_limit_mileages([], {}, rules)
+    try:
+        initial = new_wheel_metrics(spec, wheels)
+    except ValueError:
+        nan = float("nan")
+        initial = {
+            w: loop.WheelMetrics(sd_mm=nan, sh_mm=nan, qr_mm=nan, conicity=nan, datum_z_mm=nan)
+            for w in wheels
+        }
+    return first_limit_mileages(iterations, initial, rules)
 
 
 def study_public(session: Session, owner_id: str, study_id: str) -> StudyPublic:

@@ -42,6 +42,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from profcon_core import config
 from profcon_core.dynamics import DynamicsContactTable, VehicleModel, from_geometry
 from profcon_core.dynamics.simulate import simulate_case
 from profcon_core.lifecycle.deposit import (
@@ -350,8 +351,10 @@ def _check_front_back_symmetric(vehicle: VehicleModel) -> None:
     position = np.asarray(vehicle.longitudinal_position_m, dtype=np.float64)
     load = np.asarray(vehicle.static_wheel_load_n[:n], dtype=np.float64)
     if not (
-        np.allclose(position[:n], -position[:n][::-1], rtol=0.0, atol=1e-9)
-        and np.allclose(load, load[::-1], rtol=1e-12, atol=0.0)
+        np.allclose(
+            position[:n], -position[:n][::-1], rtol=0.0, atol=config.MODEL_POSITION_TOLERANCE_M
+        )
+        and np.allclose(load, load[::-1], rtol=config.MODEL_VALUE_RTOL, atol=0.0)
     ):
         raise ValueError(
             "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to back "
@@ -380,20 +383,34 @@ def _turned_bodies(vehicle: VehicleModel) -> list[int]:
         matches = [
             c
             for c in range(n, n + vehicle.n_rigid)
-            if abs(position[c] + position[b]) <= 1e-9
-            and np.allclose(_body_inertias(vehicle, c), _body_inertias(vehicle, b), rtol=1e-12)
+            if abs(position[c] + position[b]) <= config.MODEL_POSITION_TOLERANCE_M
+            and np.allclose(
+                _body_inertias(vehicle, c),
+                _body_inertias(vehicle, b),
+                rtol=config.MODEL_VALUE_RTOL,
+                atol=0.0,
+            )
         ]
-        if len(matches) != 1:
+        if not matches:
             raise ValueError(
                 "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
-                f"back: body {names[b]!r} at {position[b]:g} m has "
-                f"{'no' if not matches else 'more than one'} partner of the same inertias at "
-                f"{-position[b]:g} m"
+                f"back: body {names[b]!r} at {position[b]:g} m has no partner of the same "
+                f"inertias at {-position[b]:g} m"
+            )
+        if len(matches) > 1:
+            raise ValueError(
+                "vehicle_orientation 'both' or 'alternate' cannot pair the bodies of this "
+                f"vehicle: {', '.join(repr(names[c]) for c in matches)} are all at "
+                f"{-position[b]:g} m with the inertias of {names[b]!r} (bodies of a turned "
+                "vehicle are paired by position and inertias)"
             )
         partner.append(matches[0])
     for k in range(n):
         if not np.allclose(
-            _body_inertias(vehicle, k), _body_inertias(vehicle, partner[k]), rtol=1e-12
+            _body_inertias(vehicle, k),
+            _body_inertias(vehicle, partner[k]),
+            rtol=config.MODEL_VALUE_RTOL,
+            atol=0.0,
         ):
             raise ValueError(
                 "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
@@ -409,62 +426,76 @@ def _mirrored_table(vehicle: VehicleModel, t: int, odd: bool) -> tuple[FloatArra
     return (-x[::-1], -f[::-1]) if odd else (x, f)
 
 
-def _check_turned_elements(vehicle: VehicleModel, partner: list[int]) -> None:
-    """Find each element's partner in the turned vehicle (see _check_front_back_symmetric)."""
-    names = vehicle.body_names
+def _is_turned_partner(vehicle: VehicleModel, e: int, c: int, partner: list[int]) -> bool:
+    """Whether element ``c`` is element ``e`` of the vehicle turned by a half turn."""
+    i, j, axis = int(vehicle.element_i[e]), int(vehicle.element_j[e]), int(vehicle.element_axis[e])
+    odd = axis in (0, 1)  # along x and y the relative displacement changes sign
+    kind = int(vehicle.element_nonlinear_kind[e])
     flip = np.array([-1.0, -1.0, 1.0])
+    tol_m, rtol = config.MODEL_POSITION_TOLERANCE_M, config.MODEL_VALUE_RTOL
+    if not (
+        int(vehicle.element_i[c]) == partner[i]
+        and int(vehicle.element_j[c]) == (partner[j] if j >= 0 else j)
+        and int(vehicle.element_axis[c]) == axis
+        and int(vehicle.element_nonlinear_kind[c]) == kind
+        and np.allclose(
+            vehicle.element_point_i_m[c], flip * vehicle.element_point_i_m[e], rtol=0.0, atol=tol_m
+        )
+        and np.allclose(
+            vehicle.element_point_j_m[c], flip * vehicle.element_point_j_m[e], rtol=0.0, atol=tol_m
+        )
+        and np.isclose(vehicle.element_stiffness[c], vehicle.element_stiffness[e], rtol=rtol)
+        and np.isclose(vehicle.element_damping[c], vehicle.element_damping[e], rtol=rtol)
+        and np.isclose(
+            vehicle.element_preload_n[c],
+            (-1.0 if odd else 1.0) * vehicle.element_preload_n[e],
+            rtol=rtol,
+            atol=rtol * max(1.0, abs(float(vehicle.element_preload_n[e]))),
+        )
+    ):
+        return False
+    if kind == 0:
+        return True
+    x_e, f_e = _mirrored_table(vehicle, int(vehicle.element_table[e]), odd)
+    x_c, f_c = _mirrored_table(vehicle, int(vehicle.element_table[c]), False)
+    scale = max(1.0, float(np.abs(f_e).max(initial=0.0)))
+    return x_e.shape == x_c.shape and bool(
+        np.allclose(x_c, x_e, rtol=rtol, atol=tol_m)
+        and np.allclose(f_c, f_e, rtol=rtol, atol=rtol * scale)
+    )
+
+
+def _check_turned_elements(vehicle: VehicleModel, partner: list[int]) -> None:
+    """Pair every element with its turned partner, one to one (see _check_front_back_symmetric).
+
+    One to one: two equal elements at one end need two at the other (an element may be its own
+    partner, e.g. one on the vehicle's centre lines).
+    """
+    names = vehicle.body_names
     count = len(vehicle.element_i)
+    taken = np.zeros(count, dtype=bool)
     for e in range(count):
+        match = next(
+            (
+                c
+                for c in range(count)
+                if not taken[c] and _is_turned_partner(vehicle, e, c, partner)
+            ),
+            None,
+        )
+        if match is not None:
+            taken[match] = True
+            continue
         i, j, axis = (
             int(vehicle.element_i[e]),
             int(vehicle.element_j[e]),
             int(vehicle.element_axis[e]),
         )
-        odd = axis in (0, 1)  # along x and y the relative displacement changes sign
-        want_i = partner[i]
-        want_j = partner[j] if j >= 0 else j
-        kind = int(vehicle.element_nonlinear_kind[e])
-        found = False
-        for c in range(count):
-            if not (
-                int(vehicle.element_i[c]) == want_i
-                and int(vehicle.element_j[c]) == want_j
-                and int(vehicle.element_axis[c]) == axis
-                and int(vehicle.element_nonlinear_kind[c]) == kind
-                and np.allclose(
-                    vehicle.element_point_i_m[c], flip * vehicle.element_point_i_m[e], atol=1e-9
-                )
-                and np.allclose(
-                    vehicle.element_point_j_m[c], flip * vehicle.element_point_j_m[e], atol=1e-9
-                )
-                and np.isclose(
-                    vehicle.element_stiffness[c], vehicle.element_stiffness[e], rtol=1e-12
-                )
-                and np.isclose(vehicle.element_damping[c], vehicle.element_damping[e], rtol=1e-12)
-                and np.isclose(
-                    vehicle.element_preload_n[c],
-                    (-1.0 if odd else 1.0) * vehicle.element_preload_n[e],
-                    rtol=1e-12,
-                    atol=1e-9,
-                )
-            ):
-                continue
-            if kind > 0:
-                x_e, f_e = _mirrored_table(vehicle, int(vehicle.element_table[e]), odd)
-                x_c, f_c = _mirrored_table(vehicle, int(vehicle.element_table[c]), False)
-                if x_e.shape != x_c.shape or not (
-                    np.allclose(x_c, x_e, rtol=1e-12, atol=1e-12)
-                    and np.allclose(f_c, f_e, rtol=1e-12, atol=1e-9)
-                ):
-                    continue
-            found = True
-            break
-        if not found:
-            other = names[j] if j >= 0 else "the ground"
-            raise ValueError(
-                "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
-                f"back: suspension element {e} ({names[i]!r} to {other!r}, axis "
-                f"{'xyz'[axis]}) has no partner between {names[want_i]!r} and "
-                f"{names[want_j] if want_j >= 0 else 'the ground'!r} with its attachment "
-                "points mirrored (-x, -y, z) and the same characteristics"
-            )
+        other = names[j] if j >= 0 else "the ground"
+        want_other = names[partner[j]] if j >= 0 else "the ground"
+        raise ValueError(
+            "vehicle_orientation 'both' or 'alternate' needs a vehicle symmetric front to "
+            f"back: suspension element {e} ({names[i]!r} to {other!r}, axis {'xyz'[axis]}) has "
+            f"no partner between {names[partner[i]]!r} and {want_other!r} with its attachment "
+            "points mirrored (-x, -y, z) and the same characteristics (each element at most one)"
+        )

@@ -6,6 +6,7 @@ are those of an uninterrupted run of the same deterministic runner.
 
 from __future__ import annotations
 
+import concurrent.futures
 import datetime as dt
 from typing import Any
 
@@ -337,7 +338,7 @@ def test_make_runner_rejects_unknown_names() -> None:
 def test_the_real_runner_runs_the_mission_cases_in_the_threads_it_is_given(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    # Settings.job_threads reaches the core's step (which keeps the result the same for any
+    # the runner's threads reach the core's step (which keeps the result the same for any
     # number of threads: tests/core); a runner is never made with fewer than one thread
     import profcon_core.lifecycle.runner as core_runner
 
@@ -353,6 +354,36 @@ def test_the_real_runner_runs_the_mission_cases_in_the_threads_it_is_given(
     assert seen == [3, 1]
     with pytest.raises(ValueError, match="threads"):
         make_runner("lifecycle", threads=0)
+
+
+def test_the_embedded_pool_gives_each_iteration_the_job_threads(
+    db_url: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Settings.job_threads -> LocalDispatcher(threads=) -> run_in_child -> make_runner
+    import app.jobs.local as local
+
+    made: list[int] = []
+
+    def make(name: str, *, fake_step_seconds: float = 0.0, threads: int = 1) -> Any:
+        made.append(threads)
+        return FakeRunner()
+
+    monkeypatch.setattr(local, "make_runner", make)
+    monkeypatch.setattr(local, "run_iteration", lambda *a, **k: Outcome.DONE)
+    submitted: list[tuple[Any, tuple[Any, ...], dict[str, Any]]] = []
+
+    class Pool:
+        def submit(self, fn: Any, *args: Any, **kwargs: Any) -> Any:
+            submitted.append((fn, args, kwargs))
+            return concurrent.futures.Future()
+
+    dispatcher = local.LocalDispatcher(db_url, "lifecycle", threads=3)
+    dispatcher._pool = Pool()  # type: ignore[assignment]
+    dispatcher._submit("sim_1")
+    fn, args, kwargs = submitted[0]
+    assert kwargs["threads"] == 3
+    fn(*args, **kwargs)  # what the pool process runs
+    assert made == [3]
 
 
 def test_the_real_runner_resumes_under_new_stop_rules_only() -> None:

@@ -6,10 +6,7 @@ from typing import Any
 
 import pytest
 
-from app.services.new_wheels import new_wheel_metrics
 from app.services.simulations import life_to_limits
-from profcon_core.lifecycle.documents import record_from_document, stop_rules_from_spec
-from profcon_core.lifecycle.maintenance import limit_mileages
 
 STOP = {"sd_min_mm": 22.0, "qr_min_mm": 6.5, "sh_max_mm": 36.0}
 
@@ -30,23 +27,31 @@ def _row(sd: float, z_left: float, z_right: float) -> dict[str, Any]:
 
 
 def test_the_table_interpolates_the_crossing_as_the_run_summary_does() -> None:
-    # the new S1002 wheel (0 km) starts at Sd 32.5 mm (EN 15313 nominal flange thickness);
-    # Sd 30 mm at 100 km, 21 mm at 200 km: 22 mm is crossed at 100 + (8 / 9) 100 km
+    # Sd 30 mm at 100 km, 21 mm at 200 km: 22 mm is crossed at 100 + (8 / 9) 100 km (the old
+    # table gave 200 km, the first row past the limit); the right wheel never reaches it
     rows = [_row(30.0, 0.0, 0.0), _row(21.0, 0.0, 0.0)]
-    mileages = [100.0, 200.0]
-    life = life_to_limits({"stop": STOP}, rows, mileages)
+    life = life_to_limits({"stop": STOP}, rows, [100.0, 200.0])
     assert life == {"sd_min": pytest.approx(100.0 + 800.0 / 9.0), "qr_min": None, "sh_max": None}
-    # the earliest wheel of the core's per-wheel figures (summary.json's life_to_limits_km)
-    spec = {"stop": STOP}
-    records = [
-        record_from_document({"iteration": i, "mileage_km": km, **r})
-        for i, (r, km) in enumerate(zip(rows, mileages, strict=True), start=1)
-    ]
-    per_wheel = limit_mileages(
-        records, new_wheel_metrics(spec, ["ws1-left", "ws1-right"]), stop_rules_from_spec(spec)
-    )
-    assert life["sd_min"] == per_wheel["ws1-left"]["sd_min"]
-    assert per_wheel["ws1-right"]["sd_min"] is None
+
+
+def test_the_first_stretch_starts_from_the_new_wheel() -> None:
+    # one row only, already past the limit: the crossing lies between the new S1002 wheel at
+    # 0 km (Sd 32.5 mm, EN 13715 nominal) and 21 mm at 115 km: 115 * (32.5 - 22) / 11.5 = 105
+    life = life_to_limits({"stop": STOP}, [_row(21.0, 0.0, 0.0)], [115.0])
+    assert life["sd_min"] == pytest.approx(105.0, rel=1e-6)
+
+
+def test_rows_the_table_cannot_read_and_an_unmeasurable_new_wheel_give_no_limit() -> None:
+    # a row without wheels, a wheel without its name, and a SPEC whose new wheel cannot be
+    # measured (here two points; the job failed on it): no error, the table of a study loads
+    assert life_to_limits({"stop": STOP}, [{}, {"wheels": None}, {"wheels": [{}]}], [1, 2, 3]) == {
+        "sd_min": None,
+        "qr_min": None,
+        "sh_max": None,
+    }
+    flat = {"stop": STOP, "profiles": {"wheel": {"points": [[-60.0, 0.0], [60.0, 0.0]]}}}
+    life = life_to_limits(flat, [_row(30.0, 0.0, 0.0), _row(21.0, 0.0, 0.0)], [100.0, 200.0])
+    assert life["sd_min"] == pytest.approx(100.0 + 800.0 / 9.0)  # from the rows alone
 
 
 def test_the_diameter_difference_is_listed_only_when_the_spec_sets_it() -> None:

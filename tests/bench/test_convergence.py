@@ -6,11 +6,12 @@ from typing import Any
 
 import pytest
 
-from bench.convergence import figures_at, variant_cases
+from bench.convergence import figures_at, variant_cases, vehicle_life_km
 
 
 def _record(km: float, masses_g: tuple[float, float], z: tuple[float, float], depth: float) -> Any:
     return {
+        "iteration": int(km),
         "mileage_km": km,
         "wheels": [
             {"wheel": "ws1-left", "max_depth_mm": depth, "datum_z_mm": z[0],
@@ -42,3 +43,13 @@ def test_each_value_is_one_case_with_the_cap() -> None:
     assert [c.spec["update"]["threshold_mm"] for c in cases] == [0.05, 0.2]
     assert all(c.spec["stop"] == {"sd_min_mm": 22.0, "max_mileage_km": 40_000.0} for c in cases)
     assert spec["update"]["threshold_mm"] == 0.1  # the base is not changed
+
+
+def test_the_vehicle_life_is_its_earliest_wheel() -> None:
+    summary = {
+        "life_to_limits_km": {
+            "ws1-left": {"sd_min": None, "sh_max": 250.0},
+            "ws1-right": {"sd_min": None, "sh_max": 200.0},
+        }
+    }
+    assert vehicle_life_km(summary) == {"sd_min": None, "sh_max": 200.0}

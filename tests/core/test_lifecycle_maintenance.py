@@ -49,10 +49,23 @@ def test_the_vehicle_life_to_a_limit_is_its_earliest_wheel() -> None:
     new = WheelMetrics(sd_mm=32.5, sh_mm=28.0, qr_mm=10.8, conicity=0.2)
     life = first_limit_mileages(records, {"a": new, "b": new}, StopRules())
     assert life == {"sd_min": pytest.approx(150.0), "qr_min": None, "sh_max": None}
+
+    # with the diameter rule: the wheelset's wheels at datum -0.1/-0.3 mm at 100 km (0.4 mm
+    # apart in diameter) and -0.2/-0.8 mm at 200 km (1.2 mm): 1 mm is crossed at 175 km
+    def paired(iteration: int, km: float, z_left: float, z_right: float) -> IterationRecord:
+        rows = tuple(
+            WheelRecord(name, 32.0, 28.0, 10.0, 0.2, -z, 0.0, 0.0, 0.0, datum_z_mm=z)
+            for name, z in (("ws1-left", z_left), ("ws1-right", z_right))
+        )
+        return IterationRecord(iteration, km, 1, rows, 0.0)
+
     ruled = first_limit_mileages(
-        records, {"a": new, "b": new}, StopRules(diameter_difference_max_mm=1.0)
+        [paired(1, 100.0, -0.1, -0.3), paired(2, 200.0, -0.2, -0.8)],
+        {"ws1-left": new, "ws1-right": new},
+        StopRules(diameter_difference_max_mm=1.0),
     )
-    assert "diameter_difference" in ruled
+    assert ruled["diameter_difference"] == pytest.approx(175.0)
+    assert ruled["sd_min"] is None
 
 
 def test_diameter_difference_crossing_is_interpolated_for_both_wheels() -> None:

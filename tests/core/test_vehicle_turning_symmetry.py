@@ -170,6 +170,48 @@ def test_a_stiffer_element_at_one_end_is_refused_and_breaks_the_half_turn(
     assert not _commutes(stiffer, tables)
 
 
+def test_each_element_pairs_with_one_partner_only(mission_and_tables: Any) -> None:
+    mission, tables = mission_and_tables
+    model = mission.vehicle
+    # a second copy of a primary element of wheelset 1: the front is stiffer than the rear,
+    # though each copy alone has its partner
+    doubled = dataclasses.replace(
+        model,
+        **{
+            name: np.concatenate([getattr(model, name), getattr(model, name)[:1]])
+            for name in (
+                "element_i", "element_j", "element_axis", "element_point_i_m",
+                "element_point_j_m", "element_stiffness", "element_damping",
+                "element_preload_n", "element_nonlinear_kind", "element_table",
+            )
+        },
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="each element at most one"):
+        _check_front_back_symmetric(doubled)
+    assert not _commutes(doubled, tables)
+
+
+def test_attachment_points_must_be_mirrored_in_y_too(mission_and_tables: Any) -> None:
+    mission, tables = mission_and_tables
+    model = mission.vehicle
+    # a lateral primary element of the rear bogie moved to the other side: it now sits where
+    # its left/right sibling sits, and two front elements would want one rear element
+    e = next(
+        k
+        for k in range(len(model.element_i))
+        if model.element_i[k] == 0 and model.element_axis[k] == 1
+    )
+    c = _partner_of(model, e)
+    points_i = np.array(model.element_point_i_m)
+    points_j = np.array(model.element_point_j_m)
+    points_i[c, 1] *= -1.0
+    points_j[c, 1] *= -1.0
+    moved = dataclasses.replace(model, element_point_i_m=points_i, element_point_j_m=points_j)
+    with pytest.raises(ValueError, match="mirrored"):
+        _check_front_back_symmetric(moved)
+    assert not _commutes(moved, tables)
+
+
 def test_a_lateral_table_must_be_the_odd_mirror_of_its_partner(mission_and_tables: Any) -> None:
     mission, tables = mission_and_tables
     model = mission.vehicle

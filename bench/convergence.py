@@ -5,7 +5,8 @@
 ``profcon simulate`` to the mileage cap (resumable: a run interrupted, or asked for again with a
 larger cap, goes on where it stopped), and prints, at each of ``--marks``, what a life is
 judged by: the profile updates taken, the mass removed from all wheels, the deepest wear of
-any wheel and the largest diameter difference of a wheelset at the tread datum; then how each
+any wheel, the largest diameter difference of a wheelset at the tread datum and the treads'
+short-wave ripple (:func:`bench.validation.tread_ripple_deg`, worst wheel); then how each
 run ended and the mileage at which the first wheel reached each limit. The figures go to
 ``bench/results/convergence.json`` under the SPEC's and the field's names (a value run again
 replaces its entry). ``--validation-case`` starts from a case of :mod:`bench.validation`
@@ -81,6 +82,17 @@ def figures_at(records: Sequence[dict[str, Any]], km: float) -> dict[str, float]
     }
 
 
+def _with_ripple(figures: dict[str, float] | None, out: Path) -> dict[str, float] | None:
+    """Add the treads' ripple at the mark (``bench.validation.tread_ripple_deg``)."""
+    from bench.validation import _snapshot_file, tread_ripple_deg
+
+    if figures is None:
+        return None
+    snapshot = out / "profiles" / f"iteration_{int(figures['updates']):03d}.csv"
+    ripple = tread_ripple_deg(_snapshot_file(snapshot)) if snapshot.exists() else float("nan")
+    return {**figures, "tread_ripple_deg": ripple}
+
+
 def vehicle_life_km(summary: dict[str, Any]) -> dict[str, float | None]:
     """Mileage at which the first wheel reaches each limit, from ``summary.json``. [km]"""
     per_wheel = summary["life_to_limits_km"]
@@ -99,7 +111,8 @@ def _cell(figures: dict[str, float] | None) -> str:
         return "—"
     return (
         f"{figures['updates']}, {figures['removed_mass_kg']:.2f} kg, "
-        f"{figures['deepest_wear_mm']:.2f} mm, {figures['largest_diameter_difference_mm']:.2f} mm"
+        f"{figures['deepest_wear_mm']:.2f} mm, {figures['largest_diameter_difference_mm']:.2f} mm, "
+        f"{figures['tread_ripple_deg']:.2f}°"
     )
 
 
@@ -147,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows.append(
             {
                 "value": value,
-                "at_km": {f"{m:.0f}": figures_at(records, m) for m in marks},
+                "at_km": {f"{m:.0f}": _with_ripple(figures_at(records, m), out) for m in marks},
                 "life_km": vehicle_life_km(summary),
                 "stop_reason": summary["stop_reason"],
                 "stop_wheel": summary.get("stop_wheel"),
@@ -157,7 +170,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             }
         )
     header = " | ".join(f"{m:,.0f} km" for m in marks)
-    print(f"Updates, removed mass, deepest wear, largest diameter difference ({source})")  # noqa: T201
+    print(  # noqa: T201
+        f"Updates, removed mass, deepest wear, largest diameter difference, ripple ({source})"
+    )
     print(f"| {field} | {header} | run ends | life to each limit |")  # noqa: T201
     print("|---" * (len(marks) + 3) + "|")  # noqa: T201
     for row in rows:

@@ -16,14 +16,22 @@ import numpy as np
 from profcon_core.lifecycle import WheelMetrics
 
 
-def nominal_points(spec: dict[str, Any]) -> np.ndarray:
-    """Return the SPEC's new wheel profile, (n, 2) points (y, z). [mm]"""
+def _wheel_of(spec: dict[str, Any]) -> dict[str, Any]:
+    wheel: dict[str, Any] = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
+    return wheel
+
+
+def _points_of(wheel: dict[str, Any]) -> np.ndarray:
     from profcon_core.profiles import builtin
 
-    wheel = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
     if "points" in wheel:
         return np.asarray(wheel["points"], dtype=np.float64)
     return np.asarray(builtin(str(wheel["builtin"]).lower()).points_mm)
+
+
+def nominal_points(spec: dict[str, Any]) -> np.ndarray:
+    """Return the SPEC's new wheel profile, (n, 2) points (y, z). [mm]"""
+    return _points_of(_wheel_of(spec))
 
 
 def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, WheelMetrics]:
@@ -38,8 +46,7 @@ def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, Whee
     ValueError
         The profile cannot be measured (:class:`~profcon_core.profiles.ProfileError`).
     """
-    wheel = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
-    new = _flange_parameters(json.dumps(wheel, sort_keys=True))
+    new = _flange_parameters(json.dumps(_wheel_of(spec), sort_keys=True))
     return {
         w: WheelMetrics(
             sd_mm=new.sd_mm,
@@ -56,5 +63,5 @@ def new_wheel_metrics(spec: dict[str, Any], wheels: list[str]) -> dict[str, Whee
 def _flange_parameters(wheel_json: str) -> Any:
     from profcon_core.profiles import Profile, flange_parameters
 
-    points = nominal_points({"profiles": {"wheel": json.loads(wheel_json)}})
+    points = _points_of(json.loads(wheel_json))
     return flange_parameters(Profile(points, kind="wheel", source="profiles.wheel"))

@@ -109,6 +109,18 @@ def _with(model: VehicleModel, e: int, **changes: float) -> VehicleModel:
     return dataclasses.replace(model, **fields)
 
 
+def _first_element(model: VehicleModel, wanted: Any) -> int:
+    """The first element k of the model with ``wanted(k)``."""
+    return next(k for k in range(len(model.element_i)) if wanted(k))
+
+
+def _refused_and_not_symmetric(model: VehicleModel, tables: Any, match: str) -> None:
+    """The check refuses ``model`` and its equations of motion do not commute with the turn."""
+    with pytest.raises(ValueError, match=match):
+        _check_front_back_symmetric(model)
+    assert not _commutes(model, tables)
+
+
 def test_the_preset_is_accepted_and_commutes_with_the_half_turn(mission_and_tables: Any) -> None:
     mission, tables = mission_and_tables
     model = mission.vehicle
@@ -138,12 +150,14 @@ def test_preloads_must_be_mirrored_as_the_check_says(mission_and_tables: Any, ax
     mission, tables = mission_and_tables
     model = mission.vehicle
     # a secondary element of the front bogie on this axis, and its rear partner
-    e = next(
-        k
-        for k in range(len(model.element_i))
-        if model.element_i[k] == 4 and model.element_axis[k] == axis
-        and model.element_nonlinear_kind[k] == 0
-    )  # fmt: skip
+    e = _first_element(
+        model,
+        lambda k: (
+            model.element_i[k] == 4
+            and model.element_axis[k] == axis
+            and model.element_nonlinear_kind[k] == 0
+        ),
+    )
     c = _partner_of(model, e)
     preload = 2_000.0  # N
     mirrored_sign = -1.0 if axis in (0, 1) else 1.0
@@ -153,9 +167,7 @@ def test_preloads_must_be_mirrored_as_the_check_says(mission_and_tables: Any, ax
                 element_preload_n=-mirrored_sign * preload)  # fmt: skip
     _check_front_back_symmetric(good)
     assert _commutes(good, tables)
-    with pytest.raises(ValueError, match=f"suspension element {e} "):
-        _check_front_back_symmetric(bad)
-    assert not _commutes(bad, tables)
+    _refused_and_not_symmetric(bad, tables, f"suspension element {e} ")
 
 
 def test_a_stiffer_element_at_one_end_is_refused_and_breaks_the_half_turn(
@@ -165,9 +177,7 @@ def test_a_stiffer_element_at_one_end_is_refused_and_breaks_the_half_turn(
     model = mission.vehicle
     e = 0  # a primary element of wheelset 1
     stiffer = _with(model, e, element_stiffness=1.5 * float(model.element_stiffness[e]))
-    with pytest.raises(ValueError, match="suspension element 0 .*'wheelset 1'"):
-        _check_front_back_symmetric(stiffer)
-    assert not _commutes(stiffer, tables)
+    _refused_and_not_symmetric(stiffer, tables, "suspension element 0 .*'wheelset 1'")
 
 
 def test_each_element_pairs_with_one_partner_only(mission_and_tables: Any) -> None:
@@ -186,9 +196,7 @@ def test_each_element_pairs_with_one_partner_only(mission_and_tables: Any) -> No
             )
         },
     )  # fmt: skip
-    with pytest.raises(ValueError, match="each element at most one"):
-        _check_front_back_symmetric(doubled)
-    assert not _commutes(doubled, tables)
+    _refused_and_not_symmetric(doubled, tables, "each element at most one")
 
 
 def test_attachment_points_must_be_mirrored_in_y_too(mission_and_tables: Any) -> None:
@@ -196,30 +204,22 @@ def test_attachment_points_must_be_mirrored_in_y_too(mission_and_tables: Any) ->
     model = mission.vehicle
     # a lateral primary element of the rear bogie moved to the other side: it now sits where
     # its left/right sibling sits, and two front elements would want one rear element
-    e = next(
-        k
-        for k in range(len(model.element_i))
-        if model.element_i[k] == 0 and model.element_axis[k] == 1
-    )
+    e = _first_element(model, lambda k: model.element_i[k] == 0 and model.element_axis[k] == 1)
     c = _partner_of(model, e)
     points_i = np.array(model.element_point_i_m)
     points_j = np.array(model.element_point_j_m)
     points_i[c, 1] *= -1.0
     points_j[c, 1] *= -1.0
     moved = dataclasses.replace(model, element_point_i_m=points_i, element_point_j_m=points_j)
-    with pytest.raises(ValueError, match="mirrored"):
-        _check_front_back_symmetric(moved)
-    assert not _commutes(moved, tables)
+    _refused_and_not_symmetric(moved, tables, "mirrored")
 
 
 def test_a_lateral_table_must_be_the_odd_mirror_of_its_partner(mission_and_tables: Any) -> None:
     mission, tables = mission_and_tables
     model = mission.vehicle
     # the lateral bump stop of the front bogie (a table of deflection): made one-sided
-    e = next(
-        k
-        for k in range(len(model.element_i))
-        if model.element_axis[k] == 1 and model.element_nonlinear_kind[k] == 1
+    e = _first_element(
+        model, lambda k: model.element_axis[k] == 1 and model.element_nonlinear_kind[k] == 1
     )
     c = _partner_of(model, e)
     assert model.element_nonlinear_kind[c] == 1
@@ -252,6 +252,4 @@ def test_a_lateral_table_must_be_the_odd_mirror_of_its_partner(mission_and_table
     bad = with_tables((x, f), (x, f))
     _check_front_back_symmetric(good)
     assert _commutes(good, tables)
-    with pytest.raises(ValueError, match=f"suspension element {e} "):
-        _check_front_back_symmetric(bad)
-    assert not _commutes(bad, tables)
+    _refused_and_not_symmetric(bad, tables, f"suspension element {e} ")

@@ -95,15 +95,11 @@ def _with_ripple(figures: dict[str, float] | None, out: Path) -> dict[str, float
 
 def vehicle_life_km(summary: dict[str, Any]) -> dict[str, float | None]:
     """Mileage at which the first wheel reaches each limit, from ``summary.json``. [km]"""
+    from profcon_core.lifecycle.maintenance import earliest_over_wheels
+
     per_wheel = summary["life_to_limits_km"]
     names = sorted({name for limits in per_wheel.values() for name in limits})
-    return {
-        name: min(
-            (km for limits in per_wheel.values() if (km := limits.get(name)) is not None),
-            default=None,
-        )
-        for name in names
-    }
+    return earliest_over_wheels(per_wheel, names)
 
 
 def _cell(figures: dict[str, float] | None) -> str:

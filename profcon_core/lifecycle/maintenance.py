@@ -117,7 +117,17 @@ def first_limit_mileages(
     names = list(LIMITS)
     if stop_rules.diameter_difference_max_mm is not None:
         names.append("diameter_difference")
-    per_wheel = limit_mileages(records, initial, stop_rules)
+    return earliest_over_wheels(limit_mileages(records, initial, stop_rules), names)
+
+
+def earliest_over_wheels(
+    per_wheel: Mapping[str, Mapping[str, float | None]], names: Sequence[str]
+) -> dict[str, float | None]:
+    """Earliest mileage over the wheels of each of ``names`` (``None``: no wheel). [km]
+
+    ``per_wheel`` is :func:`limit_mileages`'s result (or ``summary.json``'s
+    ``life_to_limits_km``).
+    """
     return {
         name: min(
             (km for limits in per_wheel.values() if (km := limits.get(name)) is not None),

@@ -27,13 +27,18 @@ from profcon_core.lifecycle.update import SmoothingUpdater
 from tests.core.test_lifecycle_runner import SMALL
 
 
-@pytest.fixture(scope="module")
-def setting() -> tuple[WearMission, LifecycleState]:
-    """The small mission and a state whose wheels all differ (so a mix-up shows)."""
+def small_mission() -> tuple[WearMission, LifecycleState]:
+    """The small test mission and its state with new wheels."""
     spec = parse_spec(copy.deepcopy(SMALL)).model_dump(mode="json")
     mission = runner.simulation(spec).mission
     assert isinstance(mission, WearMission)
-    state = LifecycleState.from_dict(runner.initial_state(spec)["loop"])
+    return mission, LifecycleState.from_dict(runner.initial_state(spec)["loop"])
+
+
+@pytest.fixture(scope="module")
+def setting() -> tuple[WearMission, LifecycleState]:
+    """The small mission and a state whose wheels all differ (so a mix-up shows)."""
+    mission, state = small_mission()
     wheels = []
     for k, wheel in enumerate(state.wheels):
         y = wheel.points_mm[:, 0]

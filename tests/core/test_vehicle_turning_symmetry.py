@@ -15,31 +15,25 @@ it refuses breaks the commutation. So the check's rules are the kernel's convent
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from typing import Any
 
 import numpy as np
 import pytest
 
-from app.spec import parse_spec
 from profcon_core.dynamics import _dynamics_kernels as kernels
 from profcon_core.dynamics import simulate
 from profcon_core.dynamics.model import VehicleModel
-from profcon_core.lifecycle import LifecycleState, runner
 from profcon_core.lifecycle.mission import WearMission, _check_front_back_symmetric
 from profcon_core.track import TrackSection, sample_track
-from tests.core.test_lifecycle_runner import SMALL
+from tests.core.test_lifecycle_vehicle_orientation import small_mission
 
 SPEED_M_PER_S = 0.0
 
 
 @pytest.fixture(scope="module")
 def mission_and_tables() -> tuple[WearMission, Any]:
-    spec = parse_spec(copy.deepcopy(SMALL)).model_dump(mode="json")
-    mission = runner.simulation(spec).mission
-    assert isinstance(mission, WearMission)
-    state = LifecycleState.from_dict(runner.initial_state(spec)["loop"])
+    mission, state = small_mission()
     return mission, tuple(mission.contact_tables(state.wheels))  # new wheels: symmetric
 
 

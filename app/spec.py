@@ -902,24 +902,6 @@ class SimulationSpec(_Strict):
         return self
 
 
-def set_path(document: dict[str, Any], path: str, value: Any) -> None:
-    """Set the field at dotted ``path`` of a SPEC document in place (list items by index).
-
-    Missing objects on the way and the field itself are added: a choice left at its default
-    is absent from dumped documents. Validate the result (:func:`parse_spec`), which refuses
-    a misspelt field.
-    """
-    parts = path.split(".")
-    target: Any = document
-    for part in parts[:-1]:
-        target = target[int(part)] if isinstance(target, list) else target.setdefault(part, {})
-    last = parts[-1]
-    if isinstance(target, list):
-        target[int(last)] = value
-    else:
-        target[last] = value
-
-
 def parse_spec(document: dict[str, Any]) -> SimulationSpec:
     """Validate a SPEC document.
 

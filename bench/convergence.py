@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.validation import EXAMPLES, ROOT, Case, run_case
+from profcon_core.lifecycle.studies import set_field
 
 RESULTS = ROOT / "bench" / "results" / "convergence.json"
 WORK = ROOT / "build" / "convergence"
@@ -47,15 +48,6 @@ def _value(text: str) -> Any:
         return text
 
 
-def _with_field(spec: dict[str, Any], name: str, value: Any) -> dict[str, Any]:
-    """Return a copy of ``spec`` with the dotted field ``name`` set (added if absent)."""
-    from app.spec import set_path
-
-    document = copy.deepcopy(spec)
-    set_path(document, name, copy.deepcopy(value))
-    return document
-
-
 def with_fields(spec: dict[str, Any], settings: Sequence[str]) -> dict[str, Any]:
     """Return ``spec`` with each ``FIELD=VALUE`` of ``settings`` set, validated as a SPEC."""
     document = spec
@@ -63,8 +55,7 @@ def with_fields(spec: dict[str, Any], settings: Sequence[str]) -> dict[str, Any]
         name, _, text = setting.partition("=")
         if not name or not text:
             raise ValueError(f"--with must be FIELD=VALUE, got {setting!r}")
-        document = _with_field(document, name, _value(text))
-    check_spec(document)
+        document = set_field(document, name, _value(text), validate=check_spec)
     return document
 
 
@@ -84,7 +75,7 @@ def variant_cases(spec: dict[str, Any], field: str, values: Sequence[Any], km: f
     """One case per value: ``spec`` with ``field`` set to it and the mileage cap ``km``."""
     cases = []
     for value in values:
-        document = _with_field(spec, field, value)
+        document = set_field(spec, field, value, validate=check_spec)
         document["stop"] = dict(document.get("stop") or {}, max_mileage_km=float(km))
         document["name"] = f"Convergence study: {field} = {value}"
         cases.append(Case(f"{field}={value}", f"{field} = {value}", document))
@@ -224,8 +215,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ValueError as error:
             parser.error(f"--with: {error}")
         source = f"{source}[{','.join(args.fixed)}]"
-    cases = variant_cases(spec, field, values, args.km)
     try:  # refuse a misspelt field or a bad value before any run starts
+        cases = variant_cases(spec, field, values, args.km)
         for case in cases:
             check_spec(case.spec)
     except ValueError as error:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import json
 import zlib
 from typing import Any
@@ -29,7 +28,7 @@ from app.schemas import (
 from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
 from app.services.new_wheels import new_wheel_metrics
-from app.spec import SimulationSpec, StopRules, set_path
+from app.spec import SimulationSpec, StopRules
 from profcon_core.lifecycle import loop, outputs
 from profcon_core.lifecycle.documents import (
     STATE_FORMAT,
@@ -37,6 +36,7 @@ from profcon_core.lifecycle.documents import (
     stop_rules_from_spec,
 )
 from profcon_core.lifecycle.maintenance import first_limit_mileages
+from profcon_core.lifecycle.studies import StudyError, set_field
 
 ACTIVE = ("queued", "running")
 API = "/api/v1"
@@ -388,16 +388,17 @@ def create_study(
         variants.append(({}, body.base))
     for i, variation in enumerate(body.variations):
         for j, value in enumerate(variation.values):
-            document = copy.deepcopy(base)
             try:
-                set_path(document, variation.path, value)
-                spec = SimulationSpec.model_validate(document)
-            except (ValidationError, ValueError, IndexError, KeyError, TypeError) as error:
+                document = set_field(
+                    base, variation.path, value, validate=SimulationSpec.model_validate
+                )
+            except StudyError as error:
                 raise validation(
                     f"variations.{i}.values.{j}",
-                    f"{variation.path} = {value!r} gives an invalid SPEC: {_short(error)}",
+                    f"{variation.path} = {value!r} gives an invalid SPEC: "
+                    f"{_short(error.__cause__ or error)}",
                 ) from error
-            variants.append(({variation.path: value}, spec))
+            variants.append(({variation.path: value}, SimulationSpec.model_validate(document)))
     _check_quota(session, owner_id, len(variants), max_active)
     study = Study(
         id=new_id("std"),
@@ -424,7 +425,7 @@ def create_study(
     return study_public(session, owner_id, study.id), ids
 
 
-def _short(error: Exception) -> str:
+def _short(error: BaseException) -> str:
     if isinstance(error, ValidationError):
         first = error.errors()[0]
         return f"{'.'.join(str(p) for p in first['loc'])}: {first['msg']}"

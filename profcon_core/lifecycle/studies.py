@@ -10,24 +10,26 @@ Fields are named by a dotted path into the document, with list indices as number
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 
 class StudyError(ValueError):
-    """A study names a field that the base document does not have."""
+    """A study names a field that the base document does not have, or gives a bad document."""
 
 
-def _walk(document: Any, parts: Sequence[str], path: str) -> tuple[Any, str | int]:
+def _walk(
+    document: Any, parts: Sequence[str], path: str, add_missing: bool
+) -> tuple[Any, str | int]:
     node = document
     for depth, part in enumerate(parts[:-1]):
-        node = _child(node, part, path, depth)
+        node = _child(node, part, path, depth, add_missing)
     last = parts[-1]
     if isinstance(node, list):
         return node, _index(node, last, path)
     if isinstance(node, dict):
-        if last not in node:
+        if last not in node and not add_missing:
             raise StudyError(f"{path}: field {last!r} does not exist in the base document")
         return node, last
     raise StudyError(f"{path}: {'.'.join(parts[:-1])} is not an object or a list")
@@ -42,29 +44,58 @@ def _index(node: list[Any], part: str, path: str) -> int:
     return index
 
 
-def _child(node: Any, part: str, path: str, depth: int) -> Any:
+def _child(node: Any, part: str, path: str, depth: int, add_missing: bool) -> Any:
     if isinstance(node, list):
         return node[_index(node, part, path)]
     if isinstance(node, dict):
         if part not in node:
-            raise StudyError(f"{path}: field {part!r} does not exist in the base document")
+            if not add_missing:
+                raise StudyError(f"{path}: field {part!r} does not exist in the base document")
+            node[part] = {}
         return node[part]
     raise StudyError(f"{path}: element {depth} ({part!r}) is inside a value, not an object")
 
 
-def set_field(document: Mapping[str, Any], path: str, value: Any) -> dict[str, Any]:
+def set_field(
+    document: Mapping[str, Any],
+    path: str,
+    value: Any,
+    *,
+    validate: Callable[[dict[str, Any]], object] | None = None,
+) -> dict[str, Any]:
     """Return a deep copy of ``document`` with the field at dotted ``path`` set to ``value``.
+
+    Parameters
+    ----------
+    document : mapping
+        The base document (not changed).
+    path : str
+        Dotted field path, list items by index (``"track.sections.0.radius_m"``).
+    value
+        The new value (copied).
+    validate : callable, optional
+        The schema's check of a whole document, raising ``ValueError`` (pydantic's
+        ``ValidationError`` is one) when it is invalid. Without it, ``path`` must name a field
+        the document has, so that a typo cannot silently add one; with it, missing objects and
+        the field are added (a choice left at its default is absent from dumped documents)
+        and the schema refuses a misspelt field instead.
 
     Raises
     ------
     StudyError
-        When ``path`` does not name an existing field (a typo must not silently add one).
+        When ``path`` is malformed, names no field (without ``validate``), indexes outside a
+        list, or gives a document that ``validate`` refuses (its message is kept).
     """
     if not path or any(not part for part in path.split(".")):
         raise StudyError(f"bad field path {path!r}")
     variant = copy.deepcopy(dict(document))
-    parent, key = _walk(variant, path.split("."), path)
+    parent, key = _walk(variant, path.split("."), path, add_missing=validate is not None)
     parent[key] = copy.deepcopy(value)
+    if validate is not None:
+        try:
+            validate(variant)
+        except ValueError as error:
+            raise StudyError(f"{path} = {value!r} gives an invalid document: {error}") from error
     return variant
 
 
@@ -92,6 +123,7 @@ def variants(
     variations: Mapping[str, Sequence[Any]],
     *,
     include_base: bool = True,
+    validate: Callable[[dict[str, Any]], object] | None = None,
 ) -> list[Variant]:
     """Expand a study into its simulations: each field varied on its own (one at a time).
 
@@ -104,13 +136,17 @@ def variants(
         wheelbase 2.7 m instead of 3.0 m, and the primary longitudinal stiffness +50 %).
     include_base : bool
         Whether the unchanged base is the first variant.
+    validate : callable, optional
+        The schema's check of a document (see :func:`set_field`): with it, a variation may
+        name a field the base leaves out at its default.
     """
     result = [Variant("base", {}, copy.deepcopy(dict(base)))] if include_base else []
     for path, values in variations.items():
         if isinstance(values, str | bytes) or not isinstance(values, Sequence) or not values:
             raise StudyError(f"{path}: the values to study must be a non-empty list")
         for value in values:
-            result.append(Variant(f"{path}={value!r}", {path: value}, set_field(base, path, value)))
+            document = set_field(base, path, value, validate=validate)
+            result.append(Variant(f"{path}={value!r}", {path: value}, document))
     return result
 
 

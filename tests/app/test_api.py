@@ -349,6 +349,30 @@ def test_study_fans_out_one_job_per_variant(api: Api) -> None:
     assert problem["errors"][0]["field"] == "variations.0.values.0"
 
 
+def test_study_may_vary_a_field_the_base_leaves_out(api: Api) -> None:
+    # quick_spec has no "update" object: the schema, not the base document, says which
+    # fields exist, so update.scheme can be studied and update.shceme is refused
+    body = {
+        "name": "scheme",
+        "base": quick_spec(),
+        "variations": [{"path": "update.scheme", "values": ["heun"]}],
+        "include_base": False,
+    }
+    r = api.client.post("/api/v1/studies", json=body, headers=api.headers())
+    assert r.status_code == 201, r.text
+    (variant,) = r.json()["variants"]
+    assert variant["variant"] == {"update.scheme": "heun"}
+    engine = make_engine(api.url)
+    with make_session_factory(engine).begin() as session:
+        stored = session.get(Simulation, variant["simulation_id"])
+        assert stored is not None and stored.spec["update"]["scheme"] == "heun"
+    engine.dispose()
+    bad = dict(body, variations=[{"path": "update.shceme", "values": ["heun"]}])
+    problem = _problem(api.client.post("/api/v1/studies", json=bad, headers=api.headers()), 422)
+    assert problem["errors"][0]["field"] == "variations.0.values.0"
+    assert "update.shceme" in problem["errors"][0]["message"]
+
+
 def test_health_ready_metrics(api: Api) -> None:
     assert api.client.get("/healthz").json()["status"] == "ok"
     ready = api.client.get("/readyz")

@@ -47,15 +47,18 @@ def test_figures_count_the_updates_and_sum_the_mass_to_the_mark() -> None:
 
 
 def test_each_value_is_one_case_with_the_cap() -> None:
-    spec = {"name": "base", "update": {"threshold_mm": 0.1}, "stop": {"sd_min_mm": 22.0}}
+    spec = json.loads((EXAMPLES / "quick.json").read_text(encoding="utf-8"))
+    threshold = spec["update"]["threshold_mm"]
     cases = variant_cases(spec, "update.threshold_mm", [0.05, 0.2], 40_000.0)
     assert [c.spec["update"]["threshold_mm"] for c in cases] == [0.05, 0.2]
-    assert all(c.spec["stop"] == {"sd_min_mm": 22.0, "max_mileage_km": 40_000.0} for c in cases)
-    assert spec["update"]["threshold_mm"] == 0.1  # the base is not changed
-    # a choice left out at its default can be varied too
+    assert all(c.spec["stop"] == dict(spec["stop"], max_mileage_km=40_000.0) for c in cases)
+    assert spec["update"]["threshold_mm"] == threshold  # the base is not changed
+    # a choice left out at its default can be varied too; a misspelt one is refused
     schemes = variant_cases(spec, "update.scheme", ["euler", "heun"], 40_000.0)
     assert [c.spec["update"]["scheme"] for c in schemes] == ["euler", "heun"]
     assert "scheme" not in spec["update"]
+    with pytest.raises(ValueError, match="update.shceme"):
+        variant_cases(spec, "update.shceme", ["heun"], 40_000.0)
 
 
 def test_the_vehicle_life_is_its_earliest_wheel() -> None:

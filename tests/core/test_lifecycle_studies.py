@@ -43,3 +43,29 @@ def test_comparison_table_gives_differences_to_the_base() -> None:
     )
     assert rows[1]["delta_sd_min_km"] == 20_000.0
     assert rows[1]["delta_qr_min_km"] is None
+
+
+def _schema(document: dict[str, object]) -> None:
+    """A stand-in schema: ``update`` may hold ``scheme`` (euler or heun) and nothing else."""
+    update = document.get("update", {})
+    assert isinstance(update, dict)
+    if set(update) - {"scheme"}:
+        raise ValueError(f"update: unknown fields {sorted(set(update) - {'scheme'})}")
+    if update.get("scheme", "euler") not in ("euler", "heun"):
+        raise ValueError("update.scheme: must be euler or heun")
+
+
+def test_with_a_schema_a_field_left_out_at_its_default_can_be_varied() -> None:
+    # SPEC documents leave choices at their defaults out (e.g. update.scheme): without a schema
+    # the path names no field; with one, the field is added and the schema judges the result
+    with pytest.raises(StudyError, match="does not exist"):
+        set_field(BASE, "update.scheme", "heun")
+    study = variants(BASE, {"update.scheme": ["heun"]}, include_base=False, validate=_schema)
+    assert study[0].document["update"] == {"scheme": "heun"}
+    assert "update" not in BASE
+
+
+@pytest.mark.parametrize(("path", "value"), [("update.shceme", "heun"), ("update.scheme", "rk4")])
+def test_the_schema_refuses_a_misspelt_field_or_a_bad_value(path: str, value: str) -> None:
+    with pytest.raises(StudyError, match=f"{path} = '{value}' gives an invalid document"):
+        set_field(BASE, path, value, validate=_schema)

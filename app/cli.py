@@ -10,7 +10,7 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any, NoReturn
+from typing import Annotated, Any
 
 import typer
 
@@ -27,11 +27,6 @@ db_cli = typer.Typer(help="Database schema management.", no_args_is_help=True)
 keys_cli = typer.Typer(help="API keys of the service.", no_args_is_help=True)
 cli.add_typer(db_cli, name="db")
 cli.add_typer(keys_cli, name="keys")
-
-
-def _not_implemented(what: str, issue: int) -> NoReturn:
-    typer.echo(f"profcon: {what} is not implemented yet (tracked in issue {issue}).", err=True)
-    raise typer.Exit(code=2)
 
 
 def _version_callback(value: bool) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import re
-from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -14,38 +13,19 @@ from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.problems import ProblemError
+from app.spec import field_path
 
 log = logging.getLogger("profcon.api")
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
 UNAVAILABLE_RETRY_AFTER_S = 5
 """``Retry-After`` of a 503 answered because the database cannot be reached [s]."""
-_TAGS = {"builtin", "id", "inline", "preset"}
-_REF_FIELDS = {"wheel", "rail", "vehicle", "track", "base"}
 
 
 class ProblemResponse(JSONResponse):
     """A JSON response with the problem media type."""
 
     media_type = PROBLEM_MEDIA_TYPE
-
-
-def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
-    """Return the dotted field path of a pydantic error location.
-
-    The leading ``body`` is dropped and the tags of the SPEC's reference unions (``inline``,
-    ``id``, ...) that follow a reference field are removed, so the path names real fields:
-    ``mission.track.sections.0.speed_kmh``.
-    """
-    parts = [str(p) for p in loc]
-    if parts and parts[0] == "body":
-        parts = parts[1:]
-    cleaned: list[str] = []
-    for i, part in enumerate(parts):
-        if part in _TAGS and cleaned and cleaned[-1] in _REF_FIELDS and i + 1 < len(parts):
-            continue
-        cleaned.append(part)
-    return ".".join(cleaned) or "body"
 
 
 def problem_response(problem: ProblemError, request: Request | None = None) -> ProblemResponse:

@@ -22,7 +22,7 @@ from typing import Any
 import typer
 from pydantic import ValidationError
 
-from app.spec import parse_spec
+from app.spec import field_path, parse_spec
 
 
 class SpecFileError(Exception):
@@ -62,10 +62,58 @@ def read_spec(path: Path) -> dict[str, Any]:
     except ValidationError as error:
         lines = [f"{path}: the SPEC is not valid:"]
         for problem in error.errors():
-            where = ".".join(str(part) for part in problem["loc"]) or "(document)"
-            lines.append(f"  {where}: {problem['msg']}")
+            where = field_path(problem["loc"]) if problem["loc"] else "(document)"
+            line = line_of_field(text, where.split(".")) if problem["loc"] else 1
+            lines.append(f"  {path}:{line}: {where}: {problem['msg']}")
         raise SpecFileError("\n".join(lines)) from error
     return spec.model_dump(mode="json")
+
+
+def line_of_field(text: str, parts: list[str]) -> int:
+    """Line (from 1) of a JSON document's field, by its path of keys and list indices.
+
+    A field the document lacks (a required one left out) gives the line of the nearest object
+    that has the path so far: where it belongs. A repeated key is the last one, as
+    :func:`json.loads` reads it.
+    """
+    decoder = json.JSONDecoder()
+    position = _skip_space(text, 0)
+    found = position
+    for part in parts:
+        if position >= len(text) or text[position] not in "{[":
+            break
+        value = _member(decoder, text, position, part)
+        if value is None:
+            break
+        position = found = value
+    return text.count("\n", 0, found) + 1
+
+
+def _skip_space(text: str, position: int) -> int:
+    while position < len(text) and text[position] in " \t\r\n":
+        position += 1
+    return position
+
+
+def _member(decoder: json.JSONDecoder, text: str, start: int, part: str) -> int | None:
+    """Where the value of key (object) or index (array) ``part`` starts, or None."""
+    is_object = text[start] == "{"
+    position = _skip_space(text, start + 1)
+    index, found = 0, None
+    while position < len(text) and text[position] not in "}]":
+        if is_object:
+            key, position = decoder.raw_decode(text, position)
+            position = _skip_space(text, _skip_space(text, position) + 1)  # past the colon
+            if key == part:
+                found = position  # the last of repeated keys wins, as in json.loads
+        elif str(index) == part:
+            return position
+        _, position = decoder.raw_decode(text, position)
+        position = _skip_space(text, position)
+        if position < len(text) and text[position] == ",":
+            position = _skip_space(text, position + 1)
+        index += 1
+    return found
 
 
 def _profile_points(path: Path, kind: str, key: str) -> dict[str, Any]:

@@ -902,6 +902,30 @@ class SimulationSpec(_Strict):
         return self
 
 
+_REFERENCE_TAGS = {"builtin", "id", "inline", "preset"}
+"""Tags of the SPEC's reference unions, which pydantic puts in an error's location."""
+_REFERENCE_FIELDS = {"wheel", "rail", "vehicle", "track", "base"}
+
+
+def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
+    """Return the dotted field path of a pydantic error location.
+
+    The leading ``body`` is dropped and the tags of the SPEC's reference unions (``inline``,
+    ``id``, ...) that follow a reference field are removed, so the path names real fields:
+    ``mission.track.sections.0.speed_kmh``.
+    """
+    parts = [str(p) for p in loc]
+    if parts and parts[0] == "body":
+        parts = parts[1:]
+    cleaned: list[str] = []
+    for i, part in enumerate(parts):
+        after_reference = bool(cleaned) and cleaned[-1] in _REFERENCE_FIELDS
+        if part in _REFERENCE_TAGS and after_reference and i + 1 < len(parts):
+            continue
+        cleaned.append(part)
+    return ".".join(cleaned) or "body"
+
+
 def parse_spec(document: dict[str, Any]) -> SimulationSpec:
     """Validate a SPEC document.
 

@@ -26,6 +26,12 @@ Examples: `examples/quick.json` (one curve, three updates, seconds),
 `examples/direttissima_etr500.json` (the paper's service case) and
 `examples/roller_rig_validation.json` (the paper's roller-rig test, `mission.rig`).
 
+An invalid document is refused with every bad field named by its path in the document, list
+items by index: the service answers 422 with `errors[].field` such as
+`mission.track.sections.0.radius_m`, and `profcon simulate` exits with status 2 and a line per
+field with the file and line, `spec.json:14: mission.track.sections.0.radius_m: ...` (a
+required field left out: the line of the object it belongs in).
+
 `mission` takes either a `track` (a vehicle on a mission track) or a `rig` (one wheelset on a
 roller rig under imposed steady conditions, `RollerRig`); the rig form was added to version 1
 without changing any track document.

@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from app.cli import cli
-from app.simulate_cli import read_spec
+from app.simulate_cli import line_of_field, read_spec
 from profcon_core.lifecycle import runner as core_runner
 
 REPO = Path(__file__).resolve().parents[2]
@@ -148,14 +148,37 @@ def test_bad_json_names_the_file_and_line(tmp_path: Path) -> None:
     assert f"{path}:3:" in result.output and "not valid JSON" in result.output
 
 
-def test_an_invalid_field_is_named(tmp_path: Path) -> None:
+def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
     spec = json.loads((REPO / "examples" / "quick.json").read_text())
     spec["mission"]["track"]["sections"][0]["radius_m"] = -1500.0
+    del spec["mission"]["track"]["sections"][0]["length_m"]
     path = tmp_path / "negative.json"
-    path.write_text(json.dumps(spec))
+    text = json.dumps(spec, indent=2)
+    path.write_text(text)
+    lines = text.splitlines()
+    bad_line = 1 + next(i for i, line in enumerate(lines) if '"radius_m": -1500.0' in line)
+    # the section lacks its length: the line of the object where the field belongs
+    first_section = 1 + next(i for i, line in enumerate(lines) if '"sections"' in line) + 1
     result = runner.invoke(cli, ["simulate", str(path)])
     assert result.exit_code == 2
-    assert "mission.track.inline.sections.0.radius_m" in result.output
+    # the document's own path: no union tag ("inline") in it
+    assert f"{path}:{bad_line}: mission.track.sections.0.radius_m:" in result.output
+    assert f"{path}:{first_section}: mission.track.sections.0.length_m:" in result.output
+
+
+@pytest.mark.parametrize(
+    ("text", "parts", "line"),
+    [
+        ('{"a": 1,\n "b": {\n  "c": [10,\n   {"d": 2}]}}', ["b", "c", "1", "d"], 4),
+        ('{"a": 1,\n "b": {\n  "c": [10,\n   {"d": 2}]}}', ["b", "c", "0"], 3),
+        ('{"a": 1,\n "b": {\n  "c": [10,\n   {"d": 2}]}}', ["b", "missing"], 2),
+        ('{"a": "x,\\"}",\n "b": 1,\n "a": 2}', ["a"], 3),  # the last repeated key wins
+        ("[1, 2]", ["5"], 1),
+    ],
+)
+def test_the_line_of_a_field(text: str, parts: list[str], line: int) -> None:
+    json.loads(text)  # each case is valid JSON
+    assert line_of_field(text, parts) == line
 
 
 def test_a_profile_file_is_read_relative_to_the_spec(tmp_path: Path) -> None:

@@ -11,8 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from app.errors import field_path
-from app.spec import SimulationSpec, parse_spec
+from app.spec import SimulationSpec, field_path, parse_spec
 from tests.app.conftest import quick_spec
 
 finite = st.floats(allow_nan=False, allow_infinity=False)

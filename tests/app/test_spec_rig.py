@@ -10,9 +10,8 @@ from typing import Any
 import pytest
 from pydantic import ValidationError
 
-from app.errors import field_path
 from app.simulate_cli import SpecFileError, read_spec
-from app.spec import parse_spec
+from app.spec import field_path, parse_spec
 from tests.app.conftest import Api, quick_spec
 
 RIG: dict[str, Any] = {

@@ -653,6 +653,17 @@ class Mission(_Strict):
         "wheelset apart; 'independent' (default: the examples and the validation report "
         "were run so) seeds and draws each case on its own (docs/lifecycle.md) [-].",
     )
+    track_samples: StrictInteger = Field(
+        default=1,
+        ge=1,
+        le=16,
+        exclude_if=lambda value: value == 1,
+        description="Stretches of random track (irregularity seeds and drawn rail geometries) "
+        "every case runs per profile update, each at a k-th of its share; the update takes "
+        "their mean wear, whose sampling error, which the loop counts n times, then has a "
+        "k-th of the variance, at k times the dynamics (docs/lifecycle.md). Needs random "
+        "track: irregularities, or rail_geometries drawn [-].",
+    )
 
     @model_validator(mode="after")
     def _track_or_rig(self) -> Mission:
@@ -677,6 +688,12 @@ class Mission(_Strict):
                 )
         if self.rail_geometries is None and self.rail_geometry_sampling != "draw":
             raise ValueError("rail_geometry_sampling applies to rail_geometries; give them too")
+        drawn = self.rail_geometries is not None and self.rail_geometry_sampling == "draw"
+        if self.track_samples > 1 and self.irregularities == "none" and not drawn:
+            raise ValueError(
+                "track_samples > 1 needs random track (irregularities, or rail_geometries "
+                "drawn): on ideal track every sample is the same"
+            )
         return self
 
 

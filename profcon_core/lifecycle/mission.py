@@ -28,7 +28,11 @@ irregularities and on the same drawn rail geometry (:func:`profcon_core.track.mi
 finds the pairs), so the sample is symmetric left to right and its error no longer drives the
 two wheels of a wheelset apart (they still part, from the update's own sensitivity to small
 differences of the profiles: docs/lifecycle.md). ``"independent"`` (default, so far) seeds
-and draws every case on its own.
+and draws every case on its own. ``track_samples=k`` runs every case on k independent
+stretches of random track per iteration (their own seeds and draws, each at a k-th of the
+case's share): the update then takes their mean wear, whose sampling error has a k-th of the
+variance, at k times the dynamics. It is the lever on that error that does not change the
+update threshold (docs/lifecycle.md).
 
 A vehicle that is not turned at the end of the line (a push-pull trainset, a multiple unit)
 runs half its trips with the other end leading: its first wheelset leads one way and trails
@@ -69,6 +73,8 @@ from profcon_core.lifecycle.loop import LifecycleDivergence, MissionWear
 from profcon_core.lifecycle.state import FloatArray, LifecycleState, WheelState
 from profcon_core.track import IrregularitySpec, Mission, MissionCase, RailGeometry, mirror_partners
 
+TRACK_SAMPLE_STREAM = 0x73616D70
+"""Second word of the seed of an iteration's further track samples (``track_samples`` > 1)."""
 RAIL_GEOMETRY_STREAM = 0x7261696C
 """Second word of the seed of the rail-geometry draws, so they never share a stream with the
 irregularities' draws (which are seeded by the iteration's seed plus the case index)."""
@@ -109,6 +115,9 @@ class WearMission(MissionSettings):
         docstring): ``"mirrored"`` runs the second on the mirror image of the first's
         irregularities and on the same drawn rail geometry; ``"independent"`` gives every case
         its own seed and draw.
+    track_samples : int
+        Stretches of random track (irregularities, rail-geometry draws) each case runs per
+        iteration, each at a k-th of its share, >= 1 (module docstring).
     """
 
     vehicle: VehicleModel
@@ -119,8 +128,11 @@ class WearMission(MissionSettings):
     rail_geometry_sampling: Literal["draw", "all"] = "draw"
     vehicle_orientation: Literal["forward", "both", "alternate"] = "forward"
     direction_pairs: Literal["mirrored", "independent"] = "independent"
+    track_samples: int = 1
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.track_samples, int) and self.track_samples >= 1):
+            raise ValueError(f"track_samples must be an integer >= 1, got {self.track_samples!r}")
         if self.direction_pairs not in ("mirrored", "independent"):
             raise ValueError(
                 f"direction_pairs must be 'mirrored' or 'independent', got {self.direction_pairs!r}"
@@ -187,6 +199,17 @@ class WearMission(MissionSettings):
         if cases is self.mission.cases:
             return self.mission
         return dataclasses.replace(self.mission, cases=cases)
+
+    def sample_seeds(self, seed: int) -> tuple[int, ...]:
+        """Seeds of the ``track_samples`` stretches of track iteration ``seed`` runs.
+
+        The first is ``seed`` itself, so one sample is the mission of :meth:`mission_for_seed`;
+        the others come from their own stream of ``seed``.
+        """
+        further = np.random.SeedSequence([seed, TRACK_SAMPLE_STREAM]).generate_state(
+            self.track_samples - 1, dtype=np.uint32
+        )
+        return (seed, *(int(s) for s in further))
 
     def partners(self) -> tuple[int | None, ...]:
         """Index of each case's mirror partner run before it (``None``: its own draws)."""
@@ -288,14 +311,16 @@ class WearMission(MissionSettings):
             raise ValueError(f"the state has no wheels {missing}")
         if threads < 1:
             raise ValueError(f"threads must be >= 1, got {threads}")
-        cases = self.mission_for_seed(state.rng_seed).cases
+        samples = [self.mission_for_seed(seed).cases for seed in self.sample_seeds(state.rng_seed)]
         runs: list[tuple[MissionCase, bool]] = []
         for turned, weight in self.orientations(state.iteration):
+            weight /= len(samples)
             runs += [
                 (
                     case if weight == 1.0 else dataclasses.replace(case, share=case.share * weight),
                     turned,
                 )
+                for cases in samples
                 for case in cases
             ]
         # the wheels as each orientation meets them: turned, physical wheel k runs as N + 1 - k

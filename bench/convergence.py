@@ -49,13 +49,19 @@ def _value(text: str) -> Any:
 
 
 def with_fields(spec: dict[str, Any], settings: Sequence[str]) -> dict[str, Any]:
-    """Return ``spec`` with each ``FIELD=VALUE`` of ``settings`` set, validated as a SPEC."""
+    """Return ``spec`` with each ``FIELD=VALUE`` of ``settings`` set, validated as a SPEC.
+
+    All are set before the one check, so that their order does not matter (a field that
+    needs another, as ``mission.track_samples`` needs random track, may come first).
+    """
     document = spec
     for setting in settings:
         name, _, text = setting.partition("=")
         if not name or not text:
             raise ValueError(f"--with must be FIELD=VALUE, got {setting!r}")
-        document = set_field(document, name, _value(text), validate=check_spec)
+        document = set_field(document, name, _value(text), add_missing=True)
+    if settings:
+        check_spec(document)
     return document
 
 

@@ -62,6 +62,7 @@ def set_field(
     value: Any,
     *,
     validate: Callable[[dict[str, Any]], object] | None = None,
+    add_missing: bool | None = None,
 ) -> dict[str, Any]:
     """Return a deep copy of ``document`` with the field at dotted ``path`` set to ``value``.
 
@@ -79,6 +80,10 @@ def set_field(
         the document has, so that a typo cannot silently add one; with it, missing objects and
         the field are added (a choice left at its default is absent from dumped documents)
         and the schema refuses a misspelt field instead.
+    add_missing : bool, optional
+        Whether missing objects and the field are added; by default, when ``validate`` is
+        given. ``True`` without ``validate`` is for setting several fields before one check of
+        the whole document (a check after each could refuse a combination half set).
 
     Raises
     ------
@@ -89,7 +94,9 @@ def set_field(
     if not path or any(not part for part in path.split(".")):
         raise StudyError(f"bad field path {path!r}")
     variant = copy.deepcopy(dict(document))
-    parent, key = _walk(variant, path.split("."), path, add_missing=validate is not None)
+    if add_missing is None:
+        add_missing = validate is not None
+    parent, key = _walk(variant, path.split("."), path, add_missing=add_missing)
     parent[key] = copy.deepcopy(value)
     if validate is not None:
         try:

@@ -370,7 +370,8 @@ def test_study_may_vary_a_field_the_base_leaves_out(api: Api) -> None:
     bad = dict(body, variations=[{"path": "update.shceme", "values": ["heun"]}])
     problem = _problem(api.client.post("/api/v1/studies", json=bad, headers=api.headers()), 422)
     assert problem["errors"][0]["field"] == "variations.0.values.0"
-    assert "update.shceme" in problem["errors"][0]["message"]
+    message = problem["errors"][0]["message"]
+    assert "update.shceme" in message and "Extra inputs are not permitted" in message
 
 
 def test_health_ready_metrics(api: Api) -> None:

@@ -57,7 +57,7 @@ def test_each_value_is_one_case_with_the_cap() -> None:
     schemes = variant_cases(spec, "update.scheme", ["euler", "heun"], 40_000.0)
     assert [c.spec["update"]["scheme"] for c in schemes] == ["euler", "heun"]
     assert "scheme" not in spec["update"]
-    with pytest.raises(ValueError, match="update.shceme"):
+    with pytest.raises(ValueError, match="(?s)update.shceme.*Extra inputs are not permitted"):
         variant_cases(spec, "update.shceme", ["heun"], 40_000.0)
 
 
@@ -80,5 +80,16 @@ def test_fixed_fields_are_set_before_the_variants() -> None:
     assert with_fields(spec, ["seed=3"])["seed"] == 3  # values parse as JSON
     with pytest.raises(ValueError, match="FIELD=VALUE"):
         with_fields(spec, ["update.scheme"])
-    with pytest.raises(ValueError, match="invalid SPEC"):  # a typo is not added silently
-        with_fields(spec, ["update.shceme=heun"])
+    with pytest.raises(ValueError, match="(?s)update.shceme.*Extra inputs are not permitted"):
+        with_fields(spec, ["update.shceme=heun"])  # a typo is not added silently
+
+
+def test_fixed_fields_are_checked_together_in_any_order() -> None:
+    # quick.json runs on ideal track, where track_samples > 1 alone is refused (app/spec.py)
+    spec = json.loads((EXAMPLES / "quick.json").read_text(encoding="utf-8"))
+    assert spec["mission"].get("irregularities", "none") == "none"
+    settings = ["mission.track_samples=3", "mission.irregularities=low"]
+    for order in (settings, settings[::-1]):
+        assert with_fields(spec, order)["mission"]["track_samples"] == 3
+    with pytest.raises(ValueError, match="track_samples > 1 needs random track"):
+        with_fields(spec, settings[:1])

@@ -659,10 +659,10 @@ class Mission(_Strict):
         le=16,
         exclude_if=lambda value: value == 1,
         description="Stretches of random track (irregularity seeds and drawn rail geometries) "
-        "every case runs per profile update, each at a k-th of its share; the update takes "
-        "their mean wear, whose sampling error, which the loop counts n times, then has a "
-        "k-th of the variance, at k times the dynamics (docs/lifecycle.md). Needs random "
-        "track: irregularities, or rail_geometries drawn [-].",
+        "every case runs per profile update, k of them, each at a k-th of its share; the "
+        "update takes their mean wear, whose sampling error, which the loop counts n times, "
+        "then has a k-th of the variance, at k times the dynamics (docs/lifecycle.md). Needs "
+        "random track: irregularities, or two or more rail_geometries drawn [-].",
     )
 
     @model_validator(mode="after")
@@ -686,13 +686,19 @@ class Mission(_Strict):
                     "rail_geometries apply to a track; a rig's rollers are laid at "
                     "profiles.rail_inclination and profiles.gauge_mm"
                 )
+            if self.track_samples != 1:
+                raise ValueError("track_samples applies to a track; a rig runs no random track")
         if self.rail_geometries is None and self.rail_geometry_sampling != "draw":
             raise ValueError("rail_geometry_sampling applies to rail_geometries; give them too")
-        drawn = self.rail_geometries is not None and self.rail_geometry_sampling == "draw"
+        drawn = (
+            self.rail_geometries is not None
+            and len(self.rail_geometries) > 1
+            and self.rail_geometry_sampling == "draw"
+        )
         if self.track_samples > 1 and self.irregularities == "none" and not drawn:
             raise ValueError(
-                "track_samples > 1 needs random track (irregularities, or rail_geometries "
-                "drawn): on ideal track every sample is the same"
+                "track_samples > 1 needs random track (irregularities, or two or more "
+                "rail_geometries drawn): on ideal track every sample is the same"
             )
         return self
 

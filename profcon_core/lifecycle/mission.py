@@ -131,7 +131,8 @@ class WearMission(MissionSettings):
     track_samples: int = 1
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.track_samples, int) and self.track_samples >= 1):
+        count = self.track_samples
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise ValueError(f"track_samples must be an integer >= 1, got {self.track_samples!r}")
         if self.direction_pairs not in ("mirrored", "independent"):
             raise ValueError(

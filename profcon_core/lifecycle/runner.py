@@ -266,7 +266,7 @@ def _build(spec: Mapping[str, Any]) -> Simulation:
             rail_geometry_sampling=spec["mission"].get("rail_geometry_sampling", "draw"),
             vehicle_orientation=spec["mission"].get("vehicle_orientation", "forward"),
             direction_pairs=spec["mission"].get("direction_pairs", "independent"),
-            track_samples=int(spec["mission"].get("track_samples", 1)),
+            track_samples=spec["mission"].get("track_samples", 1),
             **common,
         )
     if update.get("average_symmetric_wheels", False):

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,6 +54,28 @@ def test_ideal_track_refuses_more_than_one_sample() -> None:
     document["mission"].update(irregularities="none", track_samples=2)
     with pytest.raises(ValidationError, match="every sample is the same"):
         parse_spec(document)
+    # a draw from a single rail geometry is that geometry every time: still ideal track
+    one = [{"gauge_mm": 1435.0, "rail_inclination": 0.025}]
+    document["mission"]["rail_geometries"] = one
+    with pytest.raises(ValidationError, match="every sample is the same"):
+        parse_spec(document)
+    document["mission"]["rail_geometries"] = [*one, dict(one[0], rail_inclination=1 / 30)]
+    assert parse_spec(document).mission.track_samples == 2
+
+
+def test_a_rig_refuses_track_samples() -> None:
+    rig = Path(__file__).resolve().parents[2] / "examples" / "roller_rig_validation.json"
+    document = json.loads(rig.read_text(encoding="utf-8"))
+    document["mission"]["track_samples"] = 2
+    with pytest.raises(ValidationError, match="a rig runs no random track"):
+        parse_spec(document)
+
+
+def test_the_loop_refuses_a_count_that_is_not_an_integer() -> None:
+    model, _ = _setting(irregularities="low")
+    for count in (2.0, True, 0):
+        with pytest.raises(ValueError, match="track_samples must be an integer >= 1"):
+            dataclasses.replace(model, track_samples=count)  # type: ignore[arg-type]
 
 
 def test_one_sample_is_the_iteration_seed_and_the_others_differ() -> None:

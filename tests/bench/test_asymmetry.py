@@ -6,22 +6,25 @@ from bench.asymmetry import at_marks, diameter_differences_mm, offset_left_wheel
 
 
 def test_a_smaller_left_wheel_gives_a_negative_difference() -> None:
+    # z is the radius less the nominal rolling radius: S1002's flange tip is at z = +28 mm
+    # (conventions in profcon_core/profiles), so a smaller wheel has its whole profile lower in z
+    flange_and_tread = [[-32.0, 28.0], [-20.0, 2.0], [0.0, 0.0]]
     state = {
         "loop": {
             "wheels": [
-                {"name": "ws1-left", "points_mm": [[-30.0, -20.0], [0.0, 0.0]]},
-                {"name": "ws1-right", "points_mm": [[-30.0, -20.0], [0.0, 0.0]]},
+                {"name": "ws1-left", "points_mm": [list(p) for p in flange_and_tread]},
+                {"name": "ws1-right", "points_mm": [list(p) for p in flange_and_tread]},
             ]
         }
     }
     offset_left_wheels(state, 0.05)
     left, right = state["loop"]["wheels"]
-    assert left["points_mm"] == [[-30.0, -19.95], [0.0, 0.05]]  # z grows towards the axle
-    assert right["points_mm"] == [[-30.0, -20.0], [0.0, 0.0]]
+    assert left["points_mm"] == [[-32.0, 27.95], [-20.0, 1.95], [0.0, -0.05]]
+    assert right["points_mm"] == flange_and_tread
     # measured at the tread datum, where each wheel's z is its profile's there
     record = {
         "wheels": [
-            {"wheel": "ws1-left", "datum_z_mm": 0.05},
+            {"wheel": "ws1-left", "datum_z_mm": -0.05},
             {"wheel": "ws1-right", "datum_z_mm": 0.0},
         ]
     }

@@ -389,16 +389,16 @@ def create_study(
     for i, variation in enumerate(body.variations):
         for j, value in enumerate(variation.values):
             try:
-                document = set_field(
-                    base, variation.path, value, validate=SimulationSpec.model_validate
-                )
-            except StudyError as error:
+                # a field the base leaves out at its default is added; the schema, checked
+                # once here, refuses a misspelt one
+                document = set_field(base, variation.path, value, add_missing=True)
+                spec = SimulationSpec.model_validate(document)
+            except (StudyError, ValidationError) as error:
                 raise validation(
                     f"variations.{i}.values.{j}",
-                    f"{variation.path} = {value!r} gives an invalid SPEC: "
-                    f"{_short(error.__cause__ or error)}",
+                    f"{variation.path} = {value!r} gives an invalid SPEC: {_short(error)}",
                 ) from error
-            variants.append(({variation.path: value}, SimulationSpec.model_validate(document)))
+            variants.append(({variation.path: value}, spec))
     _check_quota(session, owner_id, len(variants), max_active)
     study = Study(
         id=new_id("std"),

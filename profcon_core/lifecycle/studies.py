@@ -82,8 +82,9 @@ def set_field(
         and the schema refuses a misspelt field instead.
     add_missing : bool, optional
         Whether missing objects and the field are added; by default, when ``validate`` is
-        given. ``True`` without ``validate`` is for setting several fields before one check of
-        the whole document (a check after each could refuse a combination half set).
+        given. ``True`` without ``validate`` is for a caller that checks the document itself:
+        after setting several fields (a check after each could refuse a combination half set),
+        or to keep the schema's parsed result (the service's studies).
 
     Raises
     ------

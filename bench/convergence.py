@@ -9,8 +9,10 @@ any wheel, the largest diameter difference of a wheelset at the tread datum and 
 short-wave ripple (:func:`bench.validation.tread_ripple_deg`, worst wheel); then how each
 run ended and the mileage at which the first wheel reached each limit. The figures go to
 ``bench/results/convergence.json`` under the SPEC's and the field's names (a value run again
-replaces its entry). ``--validation-case`` starts from a case of :mod:`bench.validation`
-instead (e.g. ``rail-inclination-spread``, the life that reaches a limit). Used for the update
+replaces its entry; each entry keeps a digest of its SPEC, and runs of a SPEC changed since,
+an example edited, are refused under the same name). ``--validation-case`` starts from a
+case of :mod:`bench.validation` instead (e.g. ``rail-inclination-spread``, the life that
+reaches a limit). Used for the update
 threshold and the RK4 step (``numerics.step_s``); ``seed`` gives the spread that the irregular
 track alone makes, to judge the others by. ``--with FIELD=VALUE`` (repeatable) sets a field of
 every run first, e.g. ``--with update.scheme=heun`` to study the threshold under another update
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import hashlib
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -86,6 +89,19 @@ def variant_cases(spec: dict[str, Any], field: str, values: Sequence[Any], km: f
         document["name"] = f"Convergence study: {field} = {value}"
         cases.append(Case(f"{field}={value}", f"{field} = {value}", document))
     return cases
+
+
+def spec_fingerprint(spec: dict[str, Any]) -> str:
+    """Return a digest of the study's SPEC, leaving out its name and mileage cap.
+
+    Stored with each study of ``bench/results/convergence.json``, so that runs of a SPEC that
+    has since changed (an example edited) are not merged with new runs under the same name.
+    """
+    document = copy.deepcopy(spec)
+    document.pop("name", None)
+    (document.get("stop") or {}).pop("max_mileage_km", None)
+    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
 
 
 def figures_at(records: Sequence[dict[str, Any]], km: float) -> dict[str, float] | None:
@@ -221,6 +237,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ValueError as error:
             parser.error(f"--with: {error}")
         source = f"{source}[{','.join(args.fixed)}]"
+    key = f"{source}:{field}"
+    fingerprint = spec_fingerprint(spec)
+    results = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+    stored = results.get(key, {}).get("spec_sha256")
+    if stored is not None and stored != fingerprint:
+        parser.error(
+            f"{RESULTS.name} holds '{key}' from another version of the SPEC: rename that "
+            "entry, or tell the runs apart with --with"
+        )
     try:  # refuse a misspelt field or a bad value before any run starts
         cases = variant_cases(spec, field, values, args.km)
         for case in cases:
@@ -257,12 +282,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{name} {km:,.0f} km" for name, km in row["life_km"].items() if km is not None
         )
         print(f"| {row['value']} | {cells} | {end} | {life or 'none reached'} |")  # noqa: T201
+    # read again: another study may have written its results while these ran
     results = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
-    study = results.setdefault(f"{source}:{field}", {"runs": []})
+    study = results.setdefault(key, {"runs": []})
     # a run asked for again replaces its earlier entry; other values are kept
     kept = [r for r in study["runs"] if r["value"] not in values]
     study["runs"] = sorted(kept + rows, key=lambda r: json.dumps(r["value"]))
     study["cap_km"] = args.km
+    study["spec_sha256"] = fingerprint
     RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     return 0
 

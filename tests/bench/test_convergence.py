@@ -7,7 +7,14 @@ from typing import Any
 
 import pytest
 
-from bench.convergence import figures_at, variant_cases, vehicle_life_km, with_fields
+import bench.convergence
+from bench.convergence import (
+    figures_at,
+    spec_fingerprint,
+    variant_cases,
+    vehicle_life_km,
+    with_fields,
+)
 from bench.validation import EXAMPLES
 
 
@@ -93,3 +100,29 @@ def test_fixed_fields_are_checked_together_in_any_order() -> None:
         assert with_fields(spec, order)["mission"]["track_samples"] == 3
     with pytest.raises(ValueError, match="track_samples > 1 needs random track"):
         with_fields(spec, settings[:1])
+
+
+def test_the_fingerprint_ignores_the_name_and_the_cap_only() -> None:
+    spec = json.loads((EXAMPLES / "quick.json").read_text(encoding="utf-8"))
+    renamed = {**spec, "name": "another", "stop": {**spec["stop"], "max_mileage_km": 9.0}}
+    assert spec_fingerprint(renamed) == spec_fingerprint(spec)
+    assert spec_fingerprint(with_fields(spec, ["seed=3"])) != spec_fingerprint(spec)
+    assert "max_mileage_km" not in spec["stop"]  # the base is not changed
+
+
+def test_results_of_another_version_of_the_spec_are_not_merged(
+    tmp_path: Any, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    results = tmp_path / "convergence.json"
+    results.write_text(json.dumps({"quick.json:seed": {"runs": [], "spec_sha256": "0" * 64}}))
+    monkeypatch.setattr(bench.convergence, "RESULTS", results)
+
+    def no_run(*_: Any) -> None:
+        raise AssertionError("refused before any run starts")
+
+    monkeypatch.setattr(bench.convergence, "run_case", no_run)
+    argv = ["--set", "seed=0,1", "--spec", str(EXAMPLES / "quick.json"), "--work", str(tmp_path)]
+    with pytest.raises(SystemExit) as exit_info:
+        bench.convergence.main(argv)
+    assert exit_info.value.code == 2
+    assert "holds 'quick.json:seed' from another version of the SPEC" in capsys.readouterr().err

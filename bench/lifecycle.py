@@ -2,8 +2,10 @@
 
 Runs ``UPDATES`` iterations of the life-cycle loop on ``examples/direttissima_etr500.json``
 (the paper's service case) after a warm-up, and reports the wall time per profile update with
-the mileage each update covers. The full life to the Sd limit is not run here: see the
-``extra`` figures and docs/lifecycle.md for what that would take at the measured rate.
+the mileage each update covers. The full life is not run here: the ``extra`` figures take the
+number of updates of each whole life of the validation report (``bench/results/validation.json``,
+the runs of ``python -m bench.validation`` that ended on a wheel's limit) and give the wall
+time that life would take at the measured rate, beside the 60 s target (issue 6).
 """
 
 from __future__ import annotations
@@ -15,8 +17,39 @@ from typing import Any
 
 from bench._harness import Benchmark, Measurement
 
-SPEC_PATH = Path(__file__).resolve().parents[1] / "examples" / "direttissima_etr500.json"
+ROOT = Path(__file__).resolve().parents[1]
+SPEC_PATH = ROOT / "examples" / "direttissima_etr500.json"
+VALIDATION_RESULTS = ROOT / "bench" / "results" / "validation.json"
 UPDATES = 5
+TARGET_WHOLE_LIFE_S = 60.0
+"""Issue 6: a full Direttissima life on one core in under 60 s of wall time."""
+LIMIT_STOPS = ("sd_min", "qr_min", "sh_max")
+"""Stop reasons that end a life on a wheel's limit (``profcon_core.lifecycle.maintenance``)."""
+
+
+def whole_lives(seconds_per_update: float, path: Path = VALIDATION_RESULTS) -> dict[str, Any]:
+    """Return, per validation case that ended on a limit, its updates and time at this rate.
+
+    ``seconds_per_update`` [s] is the benchmark's one-thread figure; the result holds the
+    case's updates, mileage [km], stop reason, the sum of its updates' recorded wall times [s]
+    (another machine's load, for reference) and ``at_measured_rate_s``, updates times rate.
+    """
+    if not path.exists():
+        return {}
+    cases = json.loads(path.read_text(encoding="utf-8"))
+    lives = {}
+    for name, figures in cases.items():
+        if figures.get("stop_reason") not in LIMIT_STOPS:
+            continue
+        lives[name] = {
+            "updates": figures["updates"],
+            "mileage_km": figures["mileage_km"],
+            "stop_reason": figures["stop_reason"],
+            "recorded_update_wall_time_s": figures.get("update_wall_time_s"),
+            "at_measured_rate_s": figures["updates"] * seconds_per_update,
+            "target_s": TARGET_WHOLE_LIFE_S,
+        }
+    return lives
 
 
 def _setup() -> dict[str, Any]:
@@ -54,6 +87,7 @@ def _run(inputs: dict[str, Any]) -> Measurement:
             "mean_km_per_update": km_per_update,
             "wall_s_per_1000_km": 1000.0 * seconds / km_per_update,
             "wall_s_per_update_two_threads": threaded,
+            "whole_lives_of_the_validation_report": whole_lives(seconds),
             "note": "the first UPDATES updates of a new wheel; the full life is not run",
         },
     )

@@ -422,6 +422,8 @@ def service_section(runs: Sequence[Run], outs: Mapping[str, Path]) -> tuple[str,
             {
                 "updates": len(run.records),
                 "mileage_km": run.mileage_km[-1] if run.records else 0.0,
+                "stop_reason": run.summary["stop_reason"],
+                "update_wall_time_s": sum(float(r["wall_time_s"]) for r in run.records),
                 "life_to_sd_limit_km": _life_km(run),
                 "sd_loss_at_common_mm": loss,
                 "common_mileage_km": common,

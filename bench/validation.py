@@ -437,6 +437,14 @@ def service_section(runs: Sequence[Run], outs: Mapping[str, Path]) -> tuple[str,
     lines += band_lines
     for name, depths in bands.items():
         figures.setdefault(name, {})["band_mean_depth_at_common_mm"] = depths
+    wheelset_lines, wheelsets = wheelset_table(runs)
+    lines += wheelset_lines
+    for name, numbers in wheelsets.items():
+        figures.setdefault(name, {}).update(numbers)
+    mass_lines, masses = mass_interval_table(runs)
+    lines += mass_lines
+    for name, sums in masses.items():
+        figures.setdefault(name, {})["mass_per_25000_km_kg"] = sums
     return "\n".join(lines), figures
 
 
@@ -515,6 +523,141 @@ def band_table(
         cells = " | ".join(f"{value:.3f}" for value in means)
         lines.append(f"| {run.case.title} | {run.mileage_km[iteration - 1]:,.0f} km | {cells} |")
     return lines + [""], bands
+
+
+DIAMETER_MARKS_KM = (20_000.0, 40_000.0, 80_000.0, 150_000.0, 200_000.0, 250_000.0)
+"""Mileages at which the wheelsets' diameter differences are tabled. [km]"""
+DIAMETER_STEPS_MM = (0.5, 1.0, 2.0)
+"""Diameter differences whose first mileage is tabled. [mm]"""
+MARK_SLACK_KM = 1.5
+"""A run capped at a mark ends within a kilometre or so past it (a whole number of missions)."""
+MASS_INTERVAL_KM = 25_000.0
+"""The paper's Fig. 13 gives the removed mass per 25,000 km. [km]"""
+
+
+def diameter_differences_mm(record: Mapping[str, Any]) -> dict[str, float]:
+    """Return the signed D - D' = 2 (z_left - z_right) at the tread datum per wheelset. [mm]
+
+    Its magnitude is the core's :func:`~profcon_core.lifecycle.loop.diameter_difference_mm`;
+    wheels are paired by name (``<wheelset>-left``, ``<wheelset>-right``).
+    """
+    sides: dict[str, dict[str, float]] = {}
+    for wheel in record["wheels"]:
+        wheelset, _, side = str(wheel["wheel"]).rpartition("-")
+        sides.setdefault(wheelset, {})[side] = float(wheel["datum_z_mm"])
+    return {
+        wheelset: 2.0 * (z["left"] - z["right"])
+        for wheelset, z in sides.items()
+        if "left" in z and "right" in z
+    }
+
+
+def _record_at(run: Run, km: float) -> dict[str, Any] | None:
+    """Return the last record at ``km`` (one landing just past it counts); None beyond."""
+    if not run.records or run.mileage_km[-1] < km - MARK_SLACK_KM:
+        return None
+    upto = [r for r in run.records if r["mileage_km"] <= km + MARK_SLACK_KM]
+    return upto[-1] if upto else None
+
+
+def wheelset_table(runs: Sequence[Run]) -> tuple[list[str], dict[str, dict[str, Any]]]:
+    """How fast each run updates, and how far the two wheels of its wheelsets part.
+
+    Per case: mean mileage per update over the first 10 and the last 50 updates [km]; the
+    largest |D - D'| over the wheelsets at each of :data:`DIAMETER_MARKS_KM` [mm]; and the
+    first mileage at which a wheelset's |D - D'| reaches each of :data:`DIAMETER_STEPS_MM`,
+    with its wheelset and sign [km].
+    """
+    marks = " | ".join(f"{km:,.0f} km" for km in DIAMETER_MARKS_KM)
+    steps = " / ".join(f"{mm:g}" for mm in DIAMETER_STEPS_MM)
+    lines = [
+        "How fast each run updates, and how far the two wheels of its wheelsets part: the "
+        "largest diameter difference of a wheelset at the tread datum, D − D′ = 2 (z_left − "
+        "z_right) in absolute value, at each mileage, and the first mileage at which one "
+        f"reaches {steps} mm, with that wheelset and the sign of its D − D′:",
+        "",
+        f"| case | km per update, first 10 updates | km per update, last 50 | {marks} | "
+        f"first at {steps} mm |",
+        "|---|---|---|" + "---|" * len(DIAMETER_MARKS_KM) + "---|",
+    ]
+    figures: dict[str, dict[str, Any]] = {}
+    for run in runs:
+        miles = run.mileage_km
+        first = miles[9] / 10.0 if len(miles) >= 10 else None
+        last = (miles[-1] - miles[-51]) / 50.0 if len(miles) >= 51 else None
+        at_marks: dict[str, float | None] = {}
+        for km in DIAMETER_MARKS_KM:
+            record = _record_at(run, km)
+            values = diameter_differences_mm(record).values() if record else ()
+            at_marks[f"{km:.0f}"] = max((abs(v) for v in values), default=None)
+        reached: dict[str, dict[str, Any] | None] = {f"{mm:g}": None for mm in DIAMETER_STEPS_MM}
+        for record in run.records:
+            for wheelset, value in diameter_differences_mm(record).items():
+                for mm in DIAMETER_STEPS_MM:
+                    if reached[f"{mm:g}"] is None and abs(value) >= mm:
+                        reached[f"{mm:g}"] = {
+                            "km": float(record["mileage_km"]),
+                            "wheelset": wheelset,
+                            "sign": 1.0 if value > 0.0 else -1.0,
+                        }
+        cells = " | ".join(_fmt(value, 2, "mm") for value in at_marks.values())
+        firsts = " / ".join(
+            "—"
+            if hit is None
+            else f"{hit['km']:,.0f} km ({hit['wheelset']}, {'+' if hit['sign'] > 0 else '−'})"
+            for hit in reached.values()
+        )
+        lines.append(
+            f"| {run.case.title} | {_fmt(first, 0, 'km')} | {_fmt(last, 0, 'km')} | {cells} | "
+            f"{firsts} |"
+        )
+        figures[run.case.name] = {
+            "km_per_update_first_10": first,
+            "km_per_update_last_50": last,
+            "largest_diameter_difference_at_km_mm": at_marks,
+            "first_diameter_difference_km": reached,
+        }
+    return lines + [""], figures
+
+
+def mass_interval_table(runs: Sequence[Run]) -> tuple[list[str], dict[str, list[list[float]]]]:
+    """Return the mass of all wheels per 25,000 km by regime, for runs past 75,000 km. [kg]
+
+    An update's mass is counted in the interval its mileage ends in; only whole intervals.
+    """
+    long_runs = [run for run in runs if run.records and run.mileage_km[-1] >= 75_000.0]
+    if not long_runs:
+        return [], {}
+    count = int(max(run.mileage_km[-1] for run in long_runs) // MASS_INTERVAL_KM)
+    heads = " | ".join(
+        f"{k * MASS_INTERVAL_KM / 1000:.0f}–{(k + 1) * MASS_INTERVAL_KM / 1000:.0f}k"
+        for k in range(count)
+    )
+    lines = [
+        "Removed mass of the eight wheels per 25,000 km (the paper's Fig. 13), kg: "
+        "all regimes (mild / intermediate / severe):",
+        "",
+        f"| case | {heads} |",
+        "|---|" + "---|" * count,
+    ]
+    figures: dict[str, list[list[float]]] = {}
+    for run in long_runs:
+        sums = [[0.0, 0.0, 0.0] for _ in range(count)]
+        for record in run.records:
+            k = int((float(record["mileage_km"]) - 1e-9) // MASS_INTERVAL_KM)
+            if k >= count:
+                continue
+            for wheel in record["wheels"]:
+                for j, regime in enumerate(("mild", "intermediate", "severe")):
+                    sums[k][j] += float(wheel["mass_g"][regime]) / 1000.0
+        whole = int(run.mileage_km[-1] // MASS_INTERVAL_KM)
+        cells = [
+            f"{sum(s):.1f} ({s[0]:.1f} / {s[1]:.1f} / {s[2]:.1f})" if k < whole else "—"
+            for k, s in enumerate(sums)
+        ]
+        lines.append(f"| {run.case.title} | {' | '.join(cells)} |")
+        figures[run.case.name] = sums[:whole]
+    return lines + [""], figures
 
 
 def _snapshots(out: Path) -> list[tuple[int, dict[str, Any]]]:

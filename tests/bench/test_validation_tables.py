@@ -1,0 +1,67 @@
+"""The validation report's wheelset and mass tables, from synthetic run records."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from bench.validation import (
+    Case,
+    Run,
+    diameter_differences_mm,
+    mass_interval_table,
+    wheelset_table,
+)
+
+
+def _record(km: float, z_left: float, z_right: float, mild_g: float, severe_g: float) -> Any:
+    def wheel(name: str, z: float) -> dict[str, Any]:
+        return {
+            "wheel": name,
+            "datum_z_mm": z,
+            "mass_g": {"mild": mild_g, "intermediate": 0.0, "severe": severe_g},
+        }
+
+    return {"mileage_km": km, "wheels": [wheel("ws1-left", z_left), wheel("ws1-right", z_right)]}
+
+
+def _run(records: list[dict[str, Any]]) -> Run:
+    return Run(Case("c", "a case", {}), records, {"stop_reason": "max_mileage"}, {})
+
+
+def test_the_diameter_difference_is_signed_left_minus_right() -> None:
+    # z is the radius less the nominal rolling radius: a left wheel 0.1 mm lower in z is
+    # 0.2 mm smaller in diameter (docs/lifecycle.md, bench.asymmetry)
+    assert diameter_differences_mm(_record(1.0, -0.3, -0.2, 0.0, 0.0)) == {
+        "ws1": pytest.approx(-0.2)
+    }
+
+
+def test_the_wheelset_table_gives_rates_marks_and_first_crossings() -> None:
+    # 60 updates of 1,000 km; the left wheel sinks 0.01 mm per update past the right
+    records = [_record(1000.0 * k, -0.01 * k, 0.0, 1.0, 0.0) for k in range(1, 61)]
+    lines, figures = wheelset_table([_run(records)])
+    numbers = figures["c"]
+    assert numbers["km_per_update_first_10"] == pytest.approx(1000.0)
+    assert numbers["km_per_update_last_50"] == pytest.approx(1000.0)
+    at = numbers["largest_diameter_difference_at_km_mm"]
+    assert at["20000"] == pytest.approx(0.4)  # 2 x 0.01 x 20
+    assert at["40000"] == pytest.approx(0.8)
+    assert at["80000"] is None  # beyond the run
+    first = numbers["first_diameter_difference_km"]
+    assert first["0.5"] == {"km": 25000.0, "wheelset": "ws1", "sign": -1.0}
+    assert first["1"]["km"] == 50000.0
+    assert first["2"] is None
+    assert "25,000 km (ws1, −)" in lines[-2]
+
+
+def test_the_mass_table_sums_whole_intervals_by_regime() -> None:
+    # an update every 12,500 km to 80,000 km: three whole 25,000 km intervals
+    records = [_record(12500.0 * k, 0.0, 0.0, 500.0, 100.0) for k in range(1, 7)]
+    records.append(_record(80000.0, 0.0, 0.0, 500.0, 100.0))
+    lines, figures = mass_interval_table([_run(records)])
+    # two updates per interval, two wheels each: 2 kg mild, 0.4 kg severe
+    assert figures["c"] == [pytest.approx([2.0, 0.0, 0.4])] * 3
+    assert "2.4 (2.0 / 0.0 / 0.4)" in lines[-2]
+    assert mass_interval_table([_run(records[:5])]) == ([], {})  # 62,500 km: too short

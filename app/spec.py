@@ -650,8 +650,9 @@ class Mission(_Strict):
         "'mirrored' runs the second on the mirror image of the first's irregularities and on "
         "the same drawn rail geometry, so the update's sample of track is symmetric left to "
         "right and its sampling error, counted n times, does not drive the two wheels of a "
-        "wheelset apart; 'independent' (default: the examples and the validation report "
-        "were run so) seeds and draws each case on its own (docs/lifecycle.md) [-].",
+        "wheelset apart (recommended on random track: the examples and the validation report "
+        "use it); 'independent' (default, as SPECs written before 'mirrored' existed were "
+        "run) seeds and draws each case on its own (docs/lifecycle.md) [-].",
     )
     track_samples: StrictInteger = Field(
         default=1,

@@ -600,7 +600,9 @@ def wheelset_table(runs: Sequence[Run]) -> tuple[list[str], dict[str, dict[str, 
                             "wheelset": wheelset,
                             "sign": 1.0 if value > 0.0 else -1.0,
                         }
-        cells = " | ".join(_fmt(value, 2, "mm") for value in at_marks.values())
+        cells = " | ".join(
+            "—" if value is None else _fmt(value, 2, "mm") for value in at_marks.values()
+        )
         firsts = " / ".join(
             "—"
             if hit is None
@@ -608,7 +610,8 @@ def wheelset_table(runs: Sequence[Run]) -> tuple[list[str], dict[str, dict[str, 
             for hit in reached.values()
         )
         lines.append(
-            f"| {run.case.title} | {_fmt(first, 0, 'km')} | {_fmt(last, 0, 'km')} | {cells} | "
+            f"| {run.case.title} | {'—' if first is None else _fmt(first, 0, 'km')} | "
+            f"{'—' if last is None else _fmt(last, 0, 'km')} | {cells} | "
             f"{firsts} |"
         )
         figures[run.case.name] = {

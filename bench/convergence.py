@@ -34,13 +34,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from bench.validation import EXAMPLES, ROOT, Case, run_case
+from bench.validation import EXAMPLES, MARK_SLACK_KM, ROOT, Case, diameter_differences_mm, run_case
 from profcon_core.lifecycle.studies import set_field
 
 RESULTS = ROOT / "bench" / "results" / "convergence.json"
 WORK = ROOT / "build" / "convergence"
-MILEAGE_SLACK_KM = 1.5
-"""A run capped at ``km`` ends within a kilometre or so of it (a whole number of missions)."""
 
 
 def _value(text: str) -> Any:
@@ -107,19 +105,17 @@ def spec_fingerprint(spec: dict[str, Any]) -> str:
 def figures_at(records: Sequence[dict[str, Any]], km: float) -> dict[str, float] | None:
     """Return updates, removed mass [kg], deepest wear and largest diameter difference [mm].
 
-    At ``km``, counting the update that lands within ``MILEAGE_SLACK_KM`` past it; ``None``
-    when the run did not reach ``km``. The diameter difference of a wheelset is the core's
-    :func:`~profcon_core.lifecycle.loop.diameter_difference_mm` of its two wheels.
+    At ``km``, counting the update that lands within ``MARK_SLACK_KM`` past it; ``None``
+    when the run did not reach ``km``. The diameter difference of a wheelset is
+    :func:`bench.validation.diameter_differences_mm` in absolute value.
     """
     from profcon_core.lifecycle.documents import record_from_document
-    from profcon_core.lifecycle.loop import diameter_difference_mm, wheelset_pairs
 
-    if not records or records[-1]["mileage_km"] < km - MILEAGE_SLACK_KM:
+    if not records or records[-1]["mileage_km"] < km - MARK_SLACK_KM:
         return None
-    upto = [r for r in records if r["mileage_km"] <= km + MILEAGE_SLACK_KM]
+    upto = [r for r in records if r["mileage_km"] <= km + MARK_SLACK_KM]
     last = record_from_document(upto[-1])
-    pairs = wheelset_pairs([(w.wheel, w) for w in last.wheels])
-    differences = [diameter_difference_mm(left, right) for (_, left), (_, right) in pairs]
+    differences = [abs(value) for value in diameter_differences_mm(upto[-1]).values()]
     return {
         "updates": len(upto),
         "removed_mass_kg": sum(sum(w["mass_g"].values()) for r in upto for w in r["wheels"])
@@ -137,18 +133,13 @@ def diameter_difference_walk(records: Sequence[dict[str, Any]]) -> float:
     difference that the updates kick at random spreads as a random walk, its mean square
     growing by this much per 10,000 km. [mm²]
     """
-    from profcon_core.lifecycle.documents import record_from_document
-    from profcon_core.lifecycle.loop import wheelset_pairs
-
     previous: dict[str, float] = {}
     squares = 0.0
     pairs_seen = 0
     for document in records:
-        record = record_from_document(document)
-        pairs = wheelset_pairs([(w.wheel, w) for w in record.wheels])
-        pairs_seen = max(pairs_seen, len(pairs))
-        for (name, left), (_, right) in pairs:
-            difference = 2.0 * (left.datum_z_mm - right.datum_z_mm)
+        differences = diameter_differences_mm(document)
+        pairs_seen = max(pairs_seen, len(differences))
+        for name, difference in differences.items():
             squares += (difference - previous.get(name, 0.0)) ** 2
             previous[name] = difference
     km = float(records[-1]["mileage_km"]) if records else 0.0

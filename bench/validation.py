@@ -538,17 +538,17 @@ MASS_INTERVAL_KM = 25_000.0
 def diameter_differences_mm(record: Mapping[str, Any]) -> dict[str, float]:
     """Return the signed D - D' = 2 (z_left - z_right) at the tread datum per wheelset. [mm]
 
-    Its magnitude is the core's :func:`~profcon_core.lifecycle.loop.diameter_difference_mm`;
-    wheels are paired by name (``<wheelset>-left``, ``<wheelset>-right``).
+    ``record`` is a history record (``history.jsonl``); the wheels are paired by the core's
+    :func:`~profcon_core.lifecycle.loop.wheelset_pairs`, and the magnitude is its
+    :func:`~profcon_core.lifecycle.loop.diameter_difference_mm`.
     """
-    sides: dict[str, dict[str, float]] = {}
-    for wheel in record["wheels"]:
-        wheelset, _, side = str(wheel["wheel"]).rpartition("-")
-        sides.setdefault(wheelset, {})[side] = float(wheel["datum_z_mm"])
+    from profcon_core.lifecycle.documents import record_from_document
+    from profcon_core.lifecycle.loop import wheelset_pairs
+
+    wheels = record_from_document(record).wheels
     return {
-        wheelset: 2.0 * (z["left"] - z["right"])
-        for wheelset, z in sides.items()
-        if "left" in z and "right" in z
+        name.rpartition("-")[0]: 2.0 * (left.datum_z_mm - right.datum_z_mm)
+        for (name, left), (_, right) in wheelset_pairs([(w.wheel, w) for w in wheels])
     }
 
 

@@ -23,7 +23,8 @@ def _record(km: float, z_left: float, z_right: float, mild_g: float, severe_g: f
             "mass_g": {"mild": mild_g, "intermediate": 0.0, "severe": severe_g},
         }
 
-    return {"mileage_km": km, "wheels": [wheel("ws1-left", z_left), wheel("ws1-right", z_right)]}
+    wheels = [wheel("ws1-left", z_left), wheel("ws1-right", z_right)]
+    return {"iteration": round(km), "mileage_km": km, "wheels": wheels}
 
 
 def _run(records: list[dict[str, Any]]) -> Run:

@@ -34,7 +34,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from bench.validation import EXAMPLES, MARK_SLACK_KM, ROOT, Case, diameter_differences_mm, run_case
+from bench.validation import (
+    EXAMPLES,
+    ROOT,
+    Case,
+    diameter_differences_mm,
+    records_to,
+    run_case,
+)
 from profcon_core.lifecycle.studies import set_field
 
 RESULTS = ROOT / "bench" / "results" / "convergence.json"
@@ -105,15 +112,15 @@ def spec_fingerprint(spec: dict[str, Any]) -> str:
 def figures_at(records: Sequence[dict[str, Any]], km: float) -> dict[str, float] | None:
     """Return updates, removed mass [kg], deepest wear and largest diameter difference [mm].
 
-    At ``km``, counting the update that lands within ``MARK_SLACK_KM`` past it; ``None``
+    At ``km``, as :func:`bench.validation.records_to` counts the updates; ``None``
     when the run did not reach ``km``. The diameter difference of a wheelset is
     :func:`bench.validation.diameter_differences_mm` in absolute value.
     """
     from profcon_core.lifecycle.documents import record_from_document
 
-    if not records or records[-1]["mileage_km"] < km - MARK_SLACK_KM:
+    upto = records_to(records, km)
+    if upto is None:
         return None
-    upto = [r for r in records if r["mileage_km"] <= km + MARK_SLACK_KM]
     last = record_from_document(upto[-1])
     differences = [abs(value) for value in diameter_differences_mm(upto[-1]).values()]
     return {

@@ -552,12 +552,15 @@ def diameter_differences_mm(record: Mapping[str, Any]) -> dict[str, float]:
     }
 
 
-def _record_at(run: Run, km: float) -> dict[str, Any] | None:
-    """Return the last record at ``km`` (one landing just past it counts); None beyond."""
-    if not run.records or run.mileage_km[-1] < km - MARK_SLACK_KM:
+def records_to(records: Sequence[dict[str, Any]], km: float) -> list[dict[str, Any]] | None:
+    """Return the records up to ``km``, one landing within ``MARK_SLACK_KM`` past it counted.
+
+    ``None`` when the run did not reach ``km`` (or its first update lies beyond it). [km]
+    """
+    if not records or records[-1]["mileage_km"] < km - MARK_SLACK_KM:
         return None
-    upto = [r for r in run.records if r["mileage_km"] <= km + MARK_SLACK_KM]
-    return upto[-1] if upto else None
+    upto = [r for r in records if r["mileage_km"] <= km + MARK_SLACK_KM]
+    return upto or None
 
 
 def wheelset_table(runs: Sequence[Run]) -> tuple[list[str], dict[str, dict[str, Any]]]:
@@ -585,14 +588,15 @@ def wheelset_table(runs: Sequence[Run]) -> tuple[list[str], dict[str, dict[str, 
         miles = run.mileage_km
         first = miles[9] / 10.0 if len(miles) >= 10 else None
         last = (miles[-1] - miles[-51]) / 50.0 if len(miles) >= 51 else None
+        differences = [diameter_differences_mm(record) for record in run.records]
         at_marks: dict[str, float | None] = {}
         for km in DIAMETER_MARKS_KM:
-            record = _record_at(run, km)
-            values = diameter_differences_mm(record).values() if record else ()
+            upto = records_to(run.records, km)
+            values = differences[len(upto) - 1].values() if upto else ()
             at_marks[f"{km:.0f}"] = max((abs(v) for v in values), default=None)
         reached: dict[str, dict[str, Any] | None] = {f"{mm:g}": None for mm in DIAMETER_STEPS_MM}
-        for record in run.records:
-            for wheelset, value in diameter_differences_mm(record).items():
+        for record, by_wheelset in zip(run.records, differences, strict=True):
+            for wheelset, value in by_wheelset.items():
                 for mm in DIAMETER_STEPS_MM:
                     if reached[f"{mm:g}"] is None and abs(value) >= mm:
                         reached[f"{mm:g}"] = {

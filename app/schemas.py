@@ -175,6 +175,29 @@ class IterationPublic(BaseModel):
         description="The wheel whose limit stopped the run (e.g. ws1-left), or null for a "
         "mileage or iteration cap.",
     )
+    environment_id: str | None = Field(
+        default=None,
+        description="Digest of the environment (CPU, kernel compile target, library "
+        "versions) the iteration was computed in, described in the history's computed_on; "
+        "null for iterations stored before it was recorded.",
+    )
+
+
+class EnvironmentSegment(BaseModel):
+    """A run of iterations computed in one environment."""
+
+    first_iteration: int
+    last_iteration: int
+    environment_id: str | None = Field(
+        description="Digest of the environment, or null where it was not recorded."
+    )
+    environment: dict[str, str] | None = Field(
+        description="cpu, kernel_target (the CPU the numba kernels were compiled for), "
+        "kernels (digest of the kernel sources), and the versions of profcon, numba, "
+        "llvmlite, numpy, scipy, python and the platform. Iterations computed in different "
+        "environments may differ in the last digits, which the wheelsets' asymmetric wear "
+        "mode can grow to several per cent of a life (docs/lifecycle.md)."
+    )
 
 
 class History(BaseModel):
@@ -182,6 +205,11 @@ class History(BaseModel):
 
     simulation_id: str
     items: list[IterationPublic]
+    computed_on: list[EnvironmentSegment] = Field(
+        default_factory=list,
+        description="Where the iterations were computed: one segment per run of iterations "
+        "in one environment (several when a job was resumed by a worker on another CPU).",
+    )
 
 
 class SnapshotSummary(BaseModel):

@@ -150,6 +150,7 @@ def simulate(
         wear_regimes_png,
     )
     from profcon_core.lifecycle.state import LifecycleState
+    from profcon_core.provenance import environment_segments
 
     spec = read_spec(spec_path)
     if threads == 0:
@@ -263,6 +264,7 @@ def simulate(
         "mean_iteration_wall_time_s": (
             sum(r["wall_time_s"] for r in records) / len(records) if records else None
         ),
+        "computed_on": environment_segments(records),
         "files": sorted(
             ["history.csv", "state.json", "summary.json", *plots]
             + [f"profiles/{p.name}" for p in (out_dir / "profiles").glob("*.csv")]

@@ -6,7 +6,6 @@ import importlib
 import json
 import os
 import pkgutil
-import platform
 import statistics
 import time
 from collections.abc import Callable
@@ -73,30 +72,17 @@ class Benchmark:
 
 
 def machine_description() -> dict[str, Any]:
-    """Describe the machine a result was measured on."""
-    try:
-        import numba
+    """Describe the machine a result was measured on.
 
-        numba_version = numba.__version__
-        numba_threads = int(getattr(numba.config, "NUMBA_NUM_THREADS", 0))
-    except ImportError:  # pragma: no cover - numba is a dependency
-        numba_version, numba_threads = "absent", 0
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
-            for line in cpuinfo:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
+    The core's computing environment (:func:`profcon_core.provenance.environment`: CPU,
+    kernel compile target, library versions), the logical cores and numba's thread count.
+    """
+    from profcon_core.provenance import environment, threads_setting
+
     return {
-        "cpu": cpu,
+        **environment(),
         "logical_cores": os.cpu_count(),
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "numba": numba_version,
-        "numba_threads": numba_threads,
+        "numba_threads": threads_setting(),
     }
 
 

@@ -13,6 +13,7 @@ from sqlalchemy.orm import Session
 from app.db.models import IterationRecord, Owner, Simulation, Snapshot, Study, utcnow
 from app.problems import ProblemError, conflict, not_found, validation
 from app.schemas import (
+    EnvironmentSegment,
     History,
     IterationPublic,
     Page,
@@ -37,6 +38,7 @@ from profcon_core.lifecycle.documents import (
 )
 from profcon_core.lifecycle.maintenance import first_limit_mileages
 from profcon_core.lifecycle.studies import StudyError, set_field
+from profcon_core.provenance import environment_id, environment_segments
 
 ACTIVE = ("queued", "running")
 API = "/api/v1"
@@ -294,7 +296,7 @@ def history(session: Session, owner_id: str, simulation_id: str) -> History:
         select(IterationRecord)
         .where(IterationRecord.simulation_id == simulation_id)
         .order_by(IterationRecord.iteration)
-    )
+    ).all()
     items = [
         IterationPublic.model_validate(
             {
@@ -304,11 +306,21 @@ def history(session: Session, owner_id: str, simulation_id: str) -> History:
                 "wheels": r.record.get("wheels", []),
                 "stop_reason": r.record.get("stop_reason"),
                 "stop_wheel": r.record.get("stop_wheel"),
+                "environment_id": (
+                    environment_id(r.record["environment"]) if r.record.get("environment") else None
+                ),
             }
         )
         for r in rows
     ]
-    return History(simulation_id=simulation_id, items=items)
+    segments = environment_segments(
+        {"iteration": r.iteration, "environment": r.record.get("environment")} for r in rows
+    )
+    return History(
+        simulation_id=simulation_id,
+        items=items,
+        computed_on=[EnvironmentSegment.model_validate(s) for s in segments],
+    )
 
 
 def history_records(data: History) -> list[loop.IterationRecord]:

@@ -31,6 +31,7 @@ from profcon_core.lifecycle.rig import RollerRigMission, rig_mission_from_spec
 from profcon_core.lifecycle.state import LifecycleState, WheelState
 from profcon_core.lifecycle.update import SmoothingUpdater
 from profcon_core.profiles import Profile, builtin, flange_parameters
+from profcon_core.provenance import environment
 from profcon_core.track import (
     Mission,
     MissionCase,
@@ -450,7 +451,12 @@ def stop_wheel(state: Mapping[str, Any]) -> str | None:
 
 
 def record_document(record: loop.IterationRecord, state: LifecycleState) -> dict[str, Any]:
-    """Return the JSON document of one iteration (history rows and the snapshot)."""
+    """Return the JSON document of one iteration (history rows and the snapshot).
+
+    ``environment`` describes where this process computed it
+    (:func:`profcon_core.provenance.environment`): records of a run resumed on another CPU
+    may differ in the last digits from a run straight through.
+    """
     return {
         "iteration": record.iteration,
         "mileage_km": record.mileage_km,
@@ -458,6 +464,7 @@ def record_document(record: loop.IterationRecord, state: LifecycleState) -> dict
         "wall_time_s": record.wall_time_s,
         "stop_reason": record.stop_reason,
         "stop_wheel": record.stop_wheel,
+        "environment": environment(),
         "wheels": [
             {
                 "wheel": w.wheel,

@@ -18,6 +18,7 @@ from app.api.main import create_app
 from app.db.engine import make_engine, make_session_factory
 from app.db.migrate import upgrade
 from app.services.keys import create_key
+from profcon_core.provenance import environment
 from tests.app.conftest import QUICK_TRACK, TestClient, make_settings, quick_spec
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -156,8 +157,14 @@ def test_real_runner_runs_quick_json_end_to_end(tmp_path: Path) -> None:
         lines = history.text.strip().splitlines()
         assert lines[0].startswith("iteration,mileage_km,wheel,sd_mm")
         assert len(lines) == 1 + 3 * 8  # three updates of eight wheels
-        items = client.get(f"{location}/history", headers=h).json()["items"]
+        listing = client.get(f"{location}/history", headers=h).json()
+        items = listing["items"]
         assert [i["stop_reason"] for i in items] == [None, None, "max_iterations"]
+        # every update computed by this process's worker thread, named once
+        (segment,) = listing["computed_on"]
+        assert (segment["first_iteration"], segment["last_iteration"]) == (1, 3)
+        assert segment["environment"] == environment()
+        assert {i["environment_id"] for i in items} == {segment["environment_id"]}
         assert items[-1]["stop_wheel"] is None  # a cap names no wheel
         # wear only lowers the tread datum (S1002 new: z = 0 there)
         assert all(w["datum_z_mm"] <= 0.0 for i in items for w in i["wheels"])

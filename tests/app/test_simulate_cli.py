@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from app.cli import cli
 from app.simulate_cli import line_of_field, read_spec
 from profcon_core.lifecycle import runner as core_runner
+from profcon_core.provenance import environment, environment_id
 
 REPO = Path(__file__).resolve().parents[2]
 runner = CliRunner()
@@ -43,6 +44,15 @@ def test_quick_json_writes_history_snapshots_summary_and_plots(quick_run: Path) 
         assert (quick_run / "profiles" / f"iteration_{i:03d}.csv").exists()
     summary = json.loads((quick_run / "summary.json").read_text())
     assert summary["stop_reason"] == "max_iterations" and summary["iterations"] == 3
+    # where the updates were computed: this process, all three
+    assert summary["computed_on"] == [
+        {
+            "first_iteration": 1,
+            "last_iteration": 3,
+            "environment_id": environment_id(environment()),
+            "environment": environment(),
+        }
+    ]
     for name in ("profile-evolution.png", "flange-parameters.png", "wear-regimes.png"):
         assert (quick_run / name).read_bytes().startswith(b"\x89PNG")
 
@@ -78,6 +88,27 @@ def test_resume_continues_from_the_checkpoint(quick_run: Path, tmp_path: Path) -
     records = [json.loads(line) for line in (out / "history.jsonl").read_text().splitlines()]
     # the old cap no longer stops the third update: only the last record names a stop
     assert [r["stop_reason"] for r in records] == [None, None, None, "max_iterations"]
+
+
+def test_a_run_resumed_elsewhere_says_which_updates_each_machine_computed(
+    quick_run: Path, tmp_path: Path
+) -> None:
+    # the first three updates as if computed on another CPU: the resumed fourth is this
+    # process's, and the summary keeps the two apart (their last digits may differ)
+    out = _checkpoint_copy(quick_run, tmp_path)
+    elsewhere = {**environment(), "cpu": "Another CPU", "kernel_target": "generic"}
+    history = out / "history.jsonl"
+    records = [json.loads(line) for line in history.read_text().splitlines()]
+    history.write_text("".join(json.dumps({**r, "environment": elsewhere}) + "\n" for r in records))
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["stop"]["max_iterations"] = 4
+    longer = tmp_path / "four.json"
+    longer.write_text(json.dumps(spec))
+    result = runner.invoke(cli, ["simulate", str(longer), "--out", str(out), "--resume", "--quiet"])
+    assert result.exit_code == 0, result.output
+    segments = json.loads((out / "summary.json").read_text())["computed_on"]
+    assert [(s["first_iteration"], s["last_iteration"]) for s in segments] == [(1, 3), (4, 4)]
+    assert [s["environment"] for s in segments] == [elsewhere, environment()]
 
 
 def test_a_record_written_after_the_last_checkpoint_is_not_kept_twice(

@@ -52,7 +52,7 @@ def simulate(
     spec: Annotated[
         Path,
         typer.Argument(
-            help="Simulation SPEC document (JSON, SPEC version 1; every field with its unit "
+            help="Simulation SPEC document (JSON, SPEC version 2 or 1; every field with its unit "
             'in docs/spec.md). Profiles may be given as {"file": "path"} here.'
         ),
     ],

@@ -1,4 +1,6 @@
-"""SimulationSpec v1: the document of ``POST /api/v1/simulations`` and ``profcon simulate``.
+"""SimulationSpec (version 2; version 1 is read too): the document of the simulation requests.
+
+``POST /api/v1/simulations`` and ``profcon simulate`` take it.
 
 One versioned pydantic schema, validated by the same code in the service and on the command
 line. Every field states its unit in its description. Physically absurd input (NaN or
@@ -13,8 +15,10 @@ update rule (their section 4.4, threshold 0.1 mm) and stop rules (EN 15313 flang
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -22,14 +26,25 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    SerializerFunctionWrapHandler,
     Strict,
     Tag,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
-SPEC_VERSION = 1
+SPEC_VERSION: Literal[2] = 2
+"""The version of the SPEC this code writes, and reads when a document does not say.
+
+Version 2 differs from version 1 in one default: a track mission's ``direction_pairs`` is
+``"mirrored"`` (version 1: ``"independent"``). A version-1 document (every stored job's, which
+carries its ``spec_version``) is read and runs as before.
+"""
+
+DIRECTION_PAIRS_DEFAULT = {1: "independent", 2: "mirrored"}
+"""``mission.direction_pairs`` of a track mission that does not give it, by SPEC version."""
 
 # Strict: JSON numbers only (an integer is a number); a boolean or a numeric string is a type
 # error, not silently 0/1 or parsed (schemathesis sends such bodies and expects a 4xx).
@@ -560,14 +575,29 @@ class RollerRig(_Strict):
         return self
 
 
-def _choice_left_out_at_default(default: str, description: str) -> Any:
+def _choice_left_out_at_default(
+    default: str, description: str, *, by_version: dict[int, str] | None = None
+) -> Any:
     """Return the field of a choice that dumped documents leave out at its default.
 
     A SPEC written before the choice existed then dumps, and compares (a resume, an extend),
-    as it did.
+    as it did. ``by_version``: a default that depends on the SPEC version, which the schema
+    gives as ``x-default-by-spec-version`` instead of one ``default`` (a client that fills in
+    schema defaults would otherwise write version 1's into a version-2 document).
     """
+    extra: Any = None
+    if by_version is not None:
+        defaults = {str(version): value for version, value in by_version.items()}
+
+        def extra(schema: dict[str, Any]) -> None:
+            schema.pop("default", None)
+            schema["x-default-by-spec-version"] = defaults
+
     return Field(
-        default=default, exclude_if=lambda value: value == default, description=description
+        default=default,
+        exclude_if=lambda value: value == default,
+        description=description,
+        json_schema_extra=extra,
     )
 
 
@@ -644,15 +674,17 @@ class Mission(_Strict):
         "the vehicle must be symmetric front to back [-].",
     )
     direction_pairs: Literal["mirrored", "independent"] = _choice_left_out_at_default(
-        "independent",
+        "independent",  # a rig's, and a version-1 track's (SimulationSpec._version_defaults)
         "How the two hands of a curve (a mission run both_directions, or a left "
         "and a right curve alike in all else) meet the random track in one profile update: "
         "'mirrored' runs the second on the mirror image of the first's irregularities and on "
         "the same drawn rail geometry, so the update's sample of track is symmetric left to "
         "right and its sampling error, counted n times, does not drive the two wheels of a "
-        "wheelset apart (recommended on random track: the examples and the validation report "
-        "use it); 'independent' (default, as SPECs written before 'mirrored' existed were "
-        "run) seeds and draws each case on its own (docs/lifecycle.md) [-].",
+        "wheelset apart (the default of a track mission in SPEC version 2; the examples and "
+        "the validation report use it); 'independent' seeds and draws each case on its own "
+        "(the default in version 1, and of a rig, which has no curves) (docs/lifecycle.md) "
+        "[-].",
+        by_version=DIRECTION_PAIRS_DEFAULT,
     )
     track_samples: StrictInteger = Field(
         default=1,
@@ -893,9 +925,14 @@ def vehicle_parameter_names() -> frozenset[str]:
 
 
 class SimulationSpec(_Strict):
-    """A complete life simulation request (SPEC version 1)."""
+    """A complete life simulation request (SPEC version 2, or 1)."""
 
-    spec_version: Literal[1] = Field(default=1, description="Version of this document.")
+    spec_version: Literal[1, 2] = Field(
+        default=SPEC_VERSION,
+        description="Version of this document: 2 (current, and when left out) or 1. They "
+        "differ in one default: a track mission's direction_pairs is 'mirrored' in version 2 "
+        "and 'independent' in version 1; a version-1 document runs as it always did.",
+    )
     name: str | None = Field(default=None, max_length=200, description="Label of the run.")
     vehicle: VehicleRef = Field(
         default=VehiclePreset(preset="etr500-like"),
@@ -912,6 +949,50 @@ class SimulationSpec(_Strict):
     numerics: Numerics = Field(
         default_factory=lambda: Numerics(), description="Numerical settings of the loop."
     )
+
+    @field_validator("spec_version", mode="before")
+    @classmethod
+    def _version_is_an_integer(cls, value: Any) -> Any:
+        # a Literal takes True for 1 and 1.0 for 1; a version is written as an integer
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"must be the integer 1 or 2, got {value!r}")
+        return value
+
+    @model_validator(mode="before")
+    @classmethod
+    def _version_defaults(cls, data: Any) -> Any:
+        """Give a track mission that leaves out direction_pairs its version's default."""
+        if not isinstance(data, dict):
+            return data
+        version = data.get("spec_version", SPEC_VERSION)
+        mission = data.get("mission")
+        if (
+            type(version) is int
+            and version in DIRECTION_PAIRS_DEFAULT
+            and isinstance(mission, dict)
+            and mission.get("track") is not None
+            and "direction_pairs" not in mission
+        ):
+            pairs = DIRECTION_PAIRS_DEFAULT[version]
+            data = {**data, "mission": {**mission, "direction_pairs": pairs}}
+        return data
+
+    @model_serializer(mode="wrap")
+    def _dump_version_defaults(self, handler: SerializerFunctionWrapHandler) -> Any:
+        """Write a version-2 track mission's direction_pairs always.
+
+        The field is left out at 'independent' (so version-1 documents dump as they did); in
+        version 2 leaving it out would read back as 'mirrored'.
+        """
+        data = handler(self)
+        if (
+            self.spec_version >= 2
+            and self.mission.track is not None
+            and isinstance(data, dict)
+            and isinstance(data.get("mission"), dict)
+        ):
+            data["mission"]["direction_pairs"] = self.mission.direction_pairs
+        return data
 
     @model_validator(mode="after")
     def _diameter_rule_needs_own_wheels(self) -> SimulationSpec:
@@ -950,13 +1031,32 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
     return ".".join(cleaned) or "body"
 
 
+def version_1_document(document: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the version-1 SPEC that runs as ``document`` does (a version-1 one as it is).
+
+    Version 2 differs from version 1 only in the default of a track mission's
+    ``direction_pairs``, so a version-2 document becomes version 1 with that choice written
+    out. A digest of a SPEC's physics taken on this form (``bench.convergence``) is the same
+    for a document and its version-1 twin. The document need not be valid; what is not a
+    version-2 track mission is copied unchanged.
+    """
+    out = copy.deepcopy(dict(document))
+    if out.get("spec_version", SPEC_VERSION) != 2:
+        return out
+    out["spec_version"] = 1
+    mission = out.get("mission")
+    if isinstance(mission, dict) and mission.get("track") is not None:
+        mission.setdefault("direction_pairs", DIRECTION_PAIRS_DEFAULT[2])
+    return out
+
+
 def parse_spec(document: dict[str, Any]) -> SimulationSpec:
     """Validate a SPEC document.
 
     Parameters
     ----------
     document : dict
-        The JSON document (SPEC version 1).
+        The JSON document (SPEC version 2 or 1).
 
     Returns
     -------

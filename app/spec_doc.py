@@ -32,6 +32,11 @@ items by index: the service answers 422 with `errors[].field` such as
 field with the file and line, `spec.json:14: mission.track.sections.0.radius_m: ...` (a
 required field left out: the line of the object it belongs in).
 
+Version 2 differs from version 1 in one default: a track mission's `direction_pairs` is
+`"mirrored"` (version 1: `"independent"`). A document without `spec_version` is version 2; a
+version-1 document is still accepted and runs as it always did, and a stored job keeps its
+version. In version 2 a dumped track mission always writes its `direction_pairs`.
+
 `mission` takes either a `track` (a vehicle on a mission track) or a `rig` (one wheelset on a
 roller rig under imposed steady conditions, `RollerRig`); the rig form was added to version 1
 without changing any track document.
@@ -93,6 +98,11 @@ def render_markdown() -> str:
         for field, prop in properties.items():
             if field in required:
                 default = "required"
+            elif "x-default-by-spec-version" in prop:
+                default = ", ".join(
+                    f"{json.dumps(value)} (v{version})"
+                    for version, value in sorted(prop["x-default-by-spec-version"].items())[::-1]
+                )
             elif "default" in prop:
                 default = json.dumps(prop["default"])
             else:

@@ -101,8 +101,12 @@ def spec_fingerprint(spec: dict[str, Any]) -> str:
 
     Stored with each study of ``bench/results/convergence.json``, so that runs of a SPEC that
     has since changed (an example edited) are not merged with new runs under the same name.
+    Taken on the SPEC's version-1 form (``app.spec.version_1_document``): moving a document to
+    version 2 with the same physics keeps its digest.
     """
-    document = copy.deepcopy(spec)
+    from app.spec import version_1_document
+
+    document = version_1_document(spec)
     document.pop("name", None)
     (document.get("stop") or {}).pop("max_mileage_km", None)
     canonical = json.dumps(document, sort_keys=True, separators=(",", ":"))

@@ -1,9 +1,11 @@
 """The life-cycle loop driven by a SPEC document, one iteration per call.
 
 This is the module the service's runner (``app.jobs.runner.LifecycleRunner``) and
-``profcon simulate`` call. The SPEC is the JSON document of ``docs/spec.md`` (version 1), already
-validated by ``app.spec.parse_spec`` and with every reference resolved to inline definitions
-(built-in names, points, parameters, sections); this module turns it into the core's objects.
+``profcon simulate`` call. The SPEC is the JSON document of ``docs/spec.md`` (version 2 or 1),
+already validated and dumped by ``app.spec.parse_spec`` (a version-2 dump writes every choice
+whose default differs from version 1's) and with every reference resolved to inline
+definitions (built-in names, points, parameters, sections); this module turns it into the
+core's objects.
 
 ``initial_state(spec) -> state``, ``step(state) -> (state, record)`` and
 ``finished(state) -> reason | None`` work on plain JSON-safe dicts, so a state can be stored

@@ -1,4 +1,4 @@
-"""SimulationSpec v1 validators (Hypothesis on a fixed profile; no physics values here)."""
+"""SimulationSpec validators, versions 2 and 1 (Hypothesis on a fixed profile; no physics)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from app.spec import SimulationSpec, field_path, parse_spec
+from app.spec import SimulationSpec, field_path, parse_spec, version_1_document
 from tests.app.conftest import quick_spec
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -117,7 +117,8 @@ def test_valid_sections_round_trip_through_json(speed: float, radius: float, can
             },
             "mission.track.sections.0.radius_m",
         ),
-        ({"mission": {"track": {"id": "trk_1"}}, "spec_version": 2}, "spec_version"),
+        ({"mission": {"track": {"id": "trk_1"}}, "spec_version": 3}, "spec_version"),
+        ({"mission": {"track": {"id": "trk_1"}}, "spec_version": True}, "spec_version"),
         ({"mission": {"track": {"id": "trk_1"}}, "surprise": 1}, "surprise"),
         (
             {"mission": {"track": {"id": "trk_1"}}, "profiles": {"gauge_mm": 1.435}},
@@ -187,3 +188,55 @@ def test_the_diameter_rule_is_refused_with_averaged_wheels() -> None:
     document["update"] = {"average_symmetric_wheels": True}
     with pytest.raises(ValidationError, match="average_symmetric_wheels"):
         parse_spec(document)
+
+
+# ------------------------------------------------------------------ SPEC versions 2 and 1
+def _paired_track(version: int | None, **mission: Any) -> dict[str, Any]:
+    document = quick_spec()
+    document.pop("spec_version", None)
+    if version is not None:
+        document["spec_version"] = version
+    document["mission"] = {**document["mission"], "both_directions": True, **mission}
+    return document
+
+
+def test_a_track_mission_defaults_to_mirrored_pairs_in_version_2_only() -> None:
+    # version 2 changes one default (docs/spec.md); a document without a version is 2
+    for version, pairs in ((2, "mirrored"), (None, "mirrored"), (1, "independent")):
+        spec = parse_spec(_paired_track(version))
+        assert spec.mission.direction_pairs == pairs, version
+        assert spec.spec_version == (version or 2)
+    # version 1 dumps as it always did (the stored jobs' SPECs compare equal on resume)
+    assert "direction_pairs" not in parse_spec(_paired_track(1)).model_dump()["mission"]
+
+
+def test_a_version_2_dump_reads_back_to_the_same_choice() -> None:
+    # left out at "independent", a version-2 dump would read back as "mirrored": it is written
+    for pairs in ("mirrored", "independent"):
+        spec = parse_spec(_paired_track(2, direction_pairs=pairs))
+        dumped = json.loads(spec.model_dump_json())
+        assert dumped["mission"]["direction_pairs"] == pairs
+        assert parse_spec(dumped) == spec
+
+
+def test_version_1_document_runs_as_the_version_2_one() -> None:
+    v2 = _paired_track(2)
+    v1 = version_1_document(v2)
+    assert v1["spec_version"] == 1 and v1["mission"]["direction_pairs"] == "mirrored"
+    assert "direction_pairs" not in v2["mission"]  # a copy: the argument is left alone
+    one, two = parse_spec(v1).model_dump(), parse_spec(v2).model_dump()
+    assert one.pop("spec_version") == 1 and two.pop("spec_version") == 2
+    assert one == two  # what the core runs
+    legacy = _paired_track(1)
+    assert version_1_document(legacy) == legacy
+
+
+def test_the_schema_gives_the_pairs_default_by_version() -> None:
+    # an OpenAPI client that fills in schema defaults must not write version 1's default
+    # into a version-2 document
+    mission = SimulationSpec.model_json_schema()["$defs"]["Mission"]["properties"]
+    assert "default" not in mission["direction_pairs"]
+    assert mission["direction_pairs"]["x-default-by-spec-version"] == {
+        "1": "independent",
+        "2": "mirrored",
+    }

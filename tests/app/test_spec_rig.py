@@ -168,3 +168,11 @@ def test_the_rig_example_parses_and_states_its_assumptions() -> None:
 def test_the_service_accepts_a_rig_spec(api: Api) -> None:
     response = api.client.post("/api/v1/simulations", json=_rig_spec(), headers=api.headers())
     assert response.status_code == 202, response.text
+
+
+def test_a_rig_has_independent_pairs_in_either_spec_version() -> None:
+    # version 2 makes "mirrored" the default of a track mission only: a rig has no curves
+    for version in (1, 2):
+        spec = parse_spec({**_rig_spec(), "spec_version": version})
+        assert spec.mission.direction_pairs == "independent"
+        assert "direction_pairs" not in spec.model_dump(mode="json")["mission"]

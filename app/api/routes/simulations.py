@@ -85,7 +85,7 @@ def submit_simulation(
     settings: SettingsDep,
     dispatcher: DispatcherDep,
 ) -> Response:
-    """Queue a life simulation of a SPEC (v1); validated now, run by the workers."""
+    """Queue a life simulation of a SPEC (version 2 or 1); validated now, run by the workers."""
 
     def create() -> tuple[SimulationPublic, str, dict[str, str]]:
         job = simulations.submit(session, owner, spec, max_active=settings.max_queued_per_owner)

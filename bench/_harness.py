@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from bench._reference_kernels import REFERENCE_NAME, STEPS, reference_workload
+
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 
@@ -71,6 +73,19 @@ class Benchmark:
     write_csv: Callable[[Any, Path], None] | None = None
 
 
+REFERENCE_CALLS = 4
+"""Calls of the reference workload per timing (about 0.6 s in all): the machine's speed
+changes within a fraction of a second, which one 0.15 s call catches at random."""
+
+
+def _time_reference() -> float:
+    """Mean wall time of one call of the fixed reference workload [s]."""
+    start = time.perf_counter()
+    for _ in range(REFERENCE_CALLS):
+        reference_workload(STEPS)
+    return (time.perf_counter() - start) / REFERENCE_CALLS
+
+
 def machine_description() -> dict[str, Any]:
     """Describe the machine a result was measured on.
 
@@ -119,7 +134,9 @@ def run_benchmark(
         raise ValueError(f"repeats must be >= 1, got {count}")
     inputs = benchmark.setup()
     benchmark.run(inputs)  # warm-up: numba cache load or compile, page faults, allocator
+    reference_workload(10)  # its warm-up
     values: list[float] = []
+    reference_s = [_time_reference()]
     extra: dict[str, Any] = {}
     for _ in range(count):
         start = time.perf_counter()
@@ -130,11 +147,21 @@ def run_benchmark(
         else:
             values.append(measured.value)
             extra = measured.extra
+        reference_s.append(_time_reference())
+    value = statistics.median(values)
+    reference = statistics.median(reference_s)
+    # each call against the mean of the reference timed just before and just after it: the
+    # machine's speed changes within seconds, a run's median reference follows it less closely
+    adjacent = [0.5 * (a + b) for a, b in zip(reference_s[:-1], reference_s[1:], strict=True)]
+    in_reference_units = [
+        v * r if benchmark.higher_is_better else v / r
+        for v, r in zip(values, adjacent, strict=True)
+    ]
     result = {
         "name": benchmark.name,
         "description": benchmark.description,
         "metric": benchmark.metric,
-        "value": statistics.median(values),
+        "value": value,
         "unit": benchmark.unit,
         "repeats": count,
         "min": min(values),
@@ -143,6 +170,15 @@ def run_benchmark(
         "values": values,
         "extra": extra,
         "machine": machine_description(),
+        "reference": {
+            "workload": REFERENCE_NAME,
+            "seconds": reference_s,
+            "median_s": reference,
+            # times divide by the reference's time, throughputs multiply: either way the
+            # figure no longer moves with the machine's speed, as far as the two share it
+            "values_in_reference_units": in_reference_units,
+            "value_in_reference_units": statistics.median(in_reference_units),
+        },
         "measured_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     if csv_path is not None and benchmark.write_csv is not None:

@@ -14,7 +14,9 @@ from typer.testing import CliRunner
 
 import profcon_core
 from app.cli import cli
+from bench import _harness as harness
 from bench._harness import Benchmark, Measurement, run_benchmark
+from bench._reference_kernels import REFERENCE_NAME, STEPS, reference_workload
 from profcon_core import config
 
 REPO = Path(__file__).resolve().parents[1]
@@ -51,9 +53,10 @@ def test_unknown_benchmark_is_a_clear_error() -> None:
     assert "unknown benchmark 'no-such-benchmark'" in result.output
 
 
-def test_benchmark_harness_writes_median_and_spread(tmp_path: Path) -> None:
-    values = iter([99.0, 3.0, 1.0, 2.0])  # the first call is the warm-up and is not recorded
-    benchmark = Benchmark(
+def _fake_benchmark(*, higher_is_better: bool = False) -> Benchmark:
+    """Three timed calls giving 3, 1 and 2 (the first call, 99, is the warm-up)."""
+    values = iter([99.0, 3.0, 1.0, 2.0])
+    return Benchmark(
         name="fake",
         description="a fake benchmark",
         metric="things",
@@ -61,14 +64,46 @@ def test_benchmark_harness_writes_median_and_spread(tmp_path: Path) -> None:
         setup=lambda: None,
         run=lambda _inputs: Measurement(next(values), {"size": 3}),
         repeats=3,
+        higher_is_better=higher_is_better,
     )
-    result = run_benchmark(benchmark, results_dir=tmp_path)
+
+
+def test_benchmark_harness_writes_median_and_spread(tmp_path: Path) -> None:
+    result = run_benchmark(_fake_benchmark(), results_dir=tmp_path)
     written = json.loads((tmp_path / "fake.json").read_text())
     assert written == result
     assert (result["value"], result["min"], result["max"], result["repeats"]) == (2.0, 1.0, 3.0, 3)
     assert result["extra"] == {"size": 3}
     for key in ("name", "metric", "unit", "machine"):
         assert key in result
+
+
+def test_benchmark_harness_reports_the_value_in_reference_units(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the reference workload is timed before the first and after every timed call; each
+    # call's time divides by the mean of the two references around it (a throughput
+    # multiplies), and the figure is the median of those: calls 3, 1, 2 between references
+    # 0.2, 0.4, 0.1, 0.3 give 3 / 0.3, 1 / 0.25, 2 / 0.2 = 10, 4, 10
+    references = iter(())
+    monkeypatch.setattr(harness, "_time_reference", lambda: next(references))
+    for higher_is_better, expected in ((False, [10.0, 4.0, 10.0]), (True, [0.9, 0.25, 0.4])):
+        references = iter([0.2, 0.4, 0.1, 0.3])
+        benchmark = _fake_benchmark(higher_is_better=higher_is_better)
+        reference = run_benchmark(benchmark, results_dir=tmp_path)["reference"]
+        assert reference["seconds"] == [0.2, 0.4, 0.1, 0.3]
+        assert reference["median_s"] == pytest.approx(0.25)
+        assert reference["values_in_reference_units"] == pytest.approx(expected)
+        assert reference["value_in_reference_units"] == pytest.approx(sorted(expected)[1])
+        assert reference["workload"] == REFERENCE_NAME
+
+
+def test_the_reference_workload_has_not_changed() -> None:
+    # bench/_reference_kernels.py must never change (a new one takes a new REFERENCE_NAME):
+    # its checksum after 10,000 steps, as computed when it was written (the host and the
+    # generic CPU targets agree to 7e-15)
+    assert reference_workload(10_000) == pytest.approx(-0.9959800729342547, rel=1e-12)
+    assert REFERENCE_NAME == "rk4-duffing-chain-24x600000/1" and STEPS == 600_000
 
 
 def _decorator_calls(tree: ast.AST) -> list[ast.Call]:

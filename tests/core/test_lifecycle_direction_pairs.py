@@ -42,10 +42,13 @@ def mirrored() -> tuple[WearMission, LifecycleState]:
 
 def test_the_spec_chooses_the_pairing() -> None:
     assert _setting("mirrored")[0].direction_pairs == "mirrored"
-    # the default, left out of the dumped document so earlier SPECs compare as before
-    spec = parse_spec(copy.deepcopy(SMALL)).model_dump(mode="json")
-    assert "direction_pairs" not in spec["mission"]
-    assert runner.simulation(spec).mission.direction_pairs == "independent"  # type: ignore[union-attr]
+    # SPEC version 1's default, left out of the dumped document so earlier SPECs compare as
+    # before; version 2's, written out (left out, it would read back as version 1's)
+    for version, pairs in ((1, "independent"), (2, "mirrored")):
+        document = {**copy.deepcopy(SMALL), "spec_version": version}
+        spec = parse_spec(document).model_dump(mode="json")
+        assert spec["mission"].get("direction_pairs") == (None if version == 1 else pairs)
+        assert runner.simulation(spec).mission.direction_pairs == pairs  # type: ignore[union-attr]
 
 
 def test_partners_share_the_seed_mirrored_and_the_drawn_geometry(mirrored: Any) -> None:

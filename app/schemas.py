@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Generic, Literal, TypeVar
+from typing import Annotated, Any, Generic, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from app.spec import FiniteFloat, SimulationSpec, StopRules, TrackSection, VehicleParameters
+from app.spec import (
+    FiniteFloat,
+    SimulationSpec,
+    StopRules,
+    StrictInteger,
+    TrackSection,
+    VehicleParameters,
+)
 
 T = TypeVar("T")
 
@@ -257,12 +264,29 @@ class SimulationExtend(_In):
 
 
 class StudyCreate(_In):
-    """A base simulation plus parameter variations."""
+    """A base simulation plus parameter variations, each run once or over several seeds."""
 
     name: str = Field(min_length=1, max_length=200, description="Label.")
     base: SimulationSpec = Field(description="The base SPEC.")
     variations: list[Variation] = Field(min_length=1, max_length=20)
     include_base: bool = Field(default=True, description="Also run the base SPEC.")
+    seeds: list[Annotated[StrictInteger, Field(ge=0, le=2**32 - 1)]] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=16,
+        description="Irregularity seeds each variant runs with, one job per variant and seed "
+        "(replicates); null: each variant once, with the base's seed. The irregular track "
+        "alone moves a life to a limit by about 8 % (docs/lifecycle.md), so a design "
+        "compared on one seed per variant may show a difference that is the seed's; the "
+        "study's spread gives each variant's life over its seeds.",
+    )
+
+    @field_validator("seeds")
+    @classmethod
+    def _distinct_seeds(cls, seeds: list[int] | None) -> list[int] | None:
+        if seeds is not None and len(set(seeds)) != len(seeds):
+            raise ValueError("seeds must be distinct")
+        return seeds
 
 
 class StudyVariantPublic(BaseModel):
@@ -280,6 +304,29 @@ class StudyVariantPublic(BaseModel):
     )
 
 
+class LifeSpreadPublic(BaseModel):
+    """A life to one limit over a variant's seeds (its finished runs)."""
+
+    runs: int = Field(description="Finished runs of the variant.")
+    reached: int = Field(description="Runs that reached the limit.")
+    min_km: float | None = Field(description="Shortest life [km].")
+    median_km: float | None = Field(description="Median life [km].")
+    max_km: float | None = Field(description="Longest life [km].")
+
+
+class StudySpreadPublic(BaseModel):
+    """One variant's life over its seeds."""
+
+    variant: dict[str, Any] = Field(description="The variant's changes, the seed left out.")
+    seeds: list[int] = Field(description="The seeds its jobs run with.")
+    finished: int = Field(description="Jobs finished (succeeded); the others are not counted.")
+    life_km: dict[str, LifeSpreadPublic] = Field(
+        description="Per limit (as the variants' life_km), the spread of the finished runs. "
+        "A run that ended without reaching a limit has a life beyond the mileage it ended "
+        "at: a figure those runs could change is null."
+    )
+
+
 class StudyPublic(BaseModel):
     """A study and its comparison table."""
 
@@ -287,6 +334,12 @@ class StudyPublic(BaseModel):
     name: str
     created_at: dt.datetime
     variants: list[StudyVariantPublic]
+    spread: list[StudySpreadPublic] = Field(
+        default_factory=list,
+        description="Per variant (its jobs grouped by their changes other than the seed), "
+        "the life to each limit over its seeds: from a study with seeds, or one that varies "
+        "'seed'.",
+    )
 
 
 class Health(BaseModel):

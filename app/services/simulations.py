@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import zlib
 from typing import Any
@@ -16,6 +17,7 @@ from app.schemas import (
     EnvironmentSegment,
     History,
     IterationPublic,
+    LifeSpreadPublic,
     Page,
     Problem,
     Progress,
@@ -24,6 +26,7 @@ from app.schemas import (
     SnapshotSummary,
     StudyCreate,
     StudyPublic,
+    StudySpreadPublic,
     StudyVariantPublic,
 )
 from app.services.common import decode_cursor, encode_cursor, new_id, page_size
@@ -37,7 +40,7 @@ from profcon_core.lifecycle.documents import (
     stop_rules_from_spec,
 )
 from profcon_core.lifecycle.maintenance import first_limit_mileages
-from profcon_core.lifecycle.studies import StudyError, set_field
+from profcon_core.lifecycle.studies import StudyError, life_spread, set_field
 from profcon_core.provenance import environment_id, environment_segments
 
 ACTIVE = ("queued", "running")
@@ -393,8 +396,15 @@ def spec_of(session: Session, owner_id: str, simulation_id: str) -> dict[str, An
 def create_study(
     session: Session, owner_id: str, body: StudyCreate, *, max_active: int
 ) -> tuple[StudyPublic, list[str]]:
-    """Create a study: one job per variant (base + each value of each variation)."""
+    """Create a study: one job per variant (base + each value of each variation) and seed."""
     base = body.base.model_dump(mode="json")
+    if body.seeds is not None:
+        for i, variation in enumerate(body.variations):
+            if variation.path == "seed":
+                raise validation(
+                    f"variations.{i}.path",
+                    "the study gives seeds: vary the seed there, or here, not both",
+                )
     variants: list[tuple[dict[str, Any], SimulationSpec]] = []
     if body.include_base:
         variants.append(({}, body.base))
@@ -411,6 +421,12 @@ def create_study(
                     f"{variation.path} = {value!r} gives an invalid SPEC: {_short(error)}",
                 ) from error
             variants.append(({variation.path: value}, spec))
+    if body.seeds is not None:
+        variants = [
+            ({**variant, "seed": seed}, spec.model_copy(update={"seed": seed}))
+            for variant, spec in variants
+            for seed in body.seeds
+        ]
     _check_quota(session, owner_id, len(variants), max_active)
     study = Study(
         id=new_id("std"),
@@ -490,6 +506,7 @@ def study_public(session: Session, owner_id: str, study_id: str) -> StudyPublic:
         select(Simulation).where(Simulation.study_id == study_id).order_by(Simulation.id)
     )
     variants = []
+    seeds: list[int] = []
     for job in jobs:
         rows = list(
             session.execute(
@@ -509,7 +526,48 @@ def study_public(session: Session, owner_id: str, study_id: str) -> StudyPublic:
                 life_km=life,
             )
         )
-    return StudyPublic(id=study.id, name=study.name, created_at=study.created_at, variants=variants)
+        seeds.append(int(job.spec.get("seed", 0)))
+    return StudyPublic(
+        id=study.id,
+        name=study.name,
+        created_at=study.created_at,
+        variants=variants,
+        spread=study_spread(variants, seeds),
+    )
+
+
+def study_spread(variants: list[StudyVariantPublic], seeds: list[int]) -> list[StudySpreadPublic]:
+    """Group a study's jobs by their changes other than the seed; each group's life spread.
+
+    ``seeds``: each job's seed, in the order of ``variants``. Only finished jobs count
+    (``succeeded``: a limit, a mileage or iteration cap, no wear); a job that ended without
+    reaching a limit is censored at its mileage
+    (:func:`~profcon_core.lifecycle.studies.life_spread`).
+    """
+    groups: dict[str, list[tuple[StudyVariantPublic, int]]] = {}
+    for variant, seed in zip(variants, seeds, strict=True):
+        changes = {k: v for k, v in variant.variant.items() if k != "seed"}
+        groups.setdefault(json.dumps(changes, sort_keys=True), []).append((variant, seed))
+    spreads = []
+    for key, members in groups.items():
+        finished = [m for m, _ in members if m.status == "succeeded"]
+        limits = list(dict.fromkeys(limit for m, _ in members for limit in m.life_km))
+        spreads.append(
+            StudySpreadPublic(
+                variant=json.loads(key),
+                seeds=[seed for _, seed in members],
+                finished=len(finished),
+                life_km={
+                    limit: LifeSpreadPublic.model_validate(
+                        dataclasses.asdict(
+                            life_spread([(m.life_km.get(limit), m.mileage_km) for m in finished])
+                        )
+                    )
+                    for limit in limits
+                },
+            )
+        )
+    return spreads
 
 
 def list_studies(

@@ -10,6 +10,7 @@ Fields are named by a dotted path into the document, with list indices as number
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -182,3 +183,65 @@ def comparison_table(
             row[f"delta_{limit}_km"] = None if km is None or base_km is None else km - base_km
         rows.append(row)
     return rows
+
+
+@dataclass(frozen=True)
+class LifeSpread:
+    """A life to one limit over replicate runs (seeds), some of which may not have reached it.
+
+    A run that ended without reaching the limit (a mileage cap, another limit first) is
+    censored: its life is only known to exceed the mileage it ended at. An order statistic is
+    given only where the censored runs cannot change it, else ``None``.
+
+    Attributes
+    ----------
+    runs : int
+        Finished runs counted.
+    reached : int
+        Runs that reached the limit.
+    min_km, median_km, max_km : float or None
+        Shortest, median and longest life over the runs [km].
+    """
+
+    runs: int
+    reached: int
+    min_km: float | None
+    median_km: float | None
+    max_km: float | None
+
+
+def life_spread(runs: Sequence[tuple[float | None, float]]) -> LifeSpread:
+    """Return the spread of a life to one limit over replicate runs.
+
+    ``runs``: per finished run, ``(life_km, end_km)``: the mileage at which it reached the
+    limit (``None``: it did not) and the mileage it ended at [km]. A censored run's life lies
+    beyond its ``end_km``, so it stands for any value above that. The k-th smallest life is
+    known when every censored run ended at or beyond it, whatever the censored lives are; the
+    median of an even count is the mean of its two middle order statistics.
+    """
+    lives = sorted(km for km, _ in runs if km is not None)
+    censored_ends = [end for km, end in runs if km is None]
+    n = len(runs)
+    lowest_censored = min(censored_ends, default=math.inf)
+
+    def order_statistic(k: int) -> float | None:
+        # with the censored lives above every exact one, the k-th smallest (0-based) is an
+        # exact life; it stays so for any censored values when none could fall below it
+        if k >= len(lives) or lowest_censored < lives[k]:
+            return None
+        return lives[k]
+
+    if n == 0:
+        return LifeSpread(0, 0, None, None, None)
+    if n % 2:
+        median = order_statistic(n // 2)
+    else:
+        low, high = order_statistic(n // 2 - 1), order_statistic(n // 2)
+        median = None if low is None or high is None else 0.5 * (low + high)
+    return LifeSpread(
+        runs=n,
+        reached=len(lives),
+        min_km=order_statistic(0),
+        median_km=median,
+        max_km=order_statistic(n - 1),
+    )

@@ -349,6 +349,54 @@ def test_study_fans_out_one_job_per_variant(api: Api) -> None:
     assert problem["errors"][0]["field"] == "variations.0.values.0"
 
 
+def test_study_runs_every_variant_on_each_seed(api: Api) -> None:
+    # replicates: one job per variant and seed, grouped again in the study's spread
+    body = {
+        "name": "wheelbase over seeds",
+        "base": quick_spec(vehicle={"wheelbase_m": 3.0}),
+        "variations": [{"path": "vehicle.wheelbase_m", "values": [2.7]}],
+        "seeds": [1, 2],
+    }
+    r = api.client.post("/api/v1/studies", json=body, headers=api.headers())
+    assert r.status_code == 201, r.text
+    study = r.json()
+    assert [v["variant"] for v in study["variants"]] == [
+        {"seed": 1},
+        {"seed": 2},
+        {"vehicle.wheelbase_m": 2.7, "seed": 1},
+        {"vehicle.wheelbase_m": 2.7, "seed": 2},
+    ]
+    engine = make_engine(api.url)
+    with make_session_factory(engine).begin() as session:
+        for variant in study["variants"]:
+            stored = session.get(Simulation, variant["simulation_id"])
+            assert stored is not None and stored.spec["seed"] == variant["variant"]["seed"]
+    engine.dispose()
+    spread = study["spread"]
+    assert [(g["variant"], g["seeds"], g["finished"]) for g in spread] == [
+        ({}, [1, 2], 0),
+        ({"vehicle.wheelbase_m": 2.7}, [1, 2], 0),
+    ]
+    assert spread[0]["life_km"]["sd_min"] == {
+        "runs": 0,
+        "reached": 0,
+        "min_km": None,
+        "median_km": None,
+        "max_km": None,
+    }
+    for changes, field in (
+        ({"seeds": [1, 1]}, "seeds"),
+        ({"seeds": [-1]}, "seeds.0"),
+        ({"seeds": []}, "seeds"),
+        ({"variations": [{"path": "seed", "values": [3]}]}, "variations.0.path"),
+    ):
+        problem = _problem(
+            api.client.post("/api/v1/studies", json={**body, **changes}, headers=api.headers()),
+            422,
+        )
+        assert problem["errors"][0]["field"] == field, problem
+
+
 def test_study_may_vary_a_field_the_base_leaves_out(api: Api) -> None:
     # quick_spec has no "update" object: the schema, not the base document, says which
     # fields exist, so update.scheme can be studied and update.shceme is refused

@@ -129,6 +129,17 @@ def test_embedded_end_to_end(tmp_path: Path, executor: str) -> None:
         # FAKE runner: Sd falls 0.5 mm (+-5 %) per iteration from 32.5 mm, so the 22 mm limit
         # is not reached in 4 iterations and sd_min life stays null.
         assert all(v["life_km"]["sd_min"] is None for v in table)
+        # the base (seed 7) and the two seeds are one variant's spread; no run reached Sd,
+        # so its lives are only known to exceed their mileages
+        (spread,) = client.get(study.headers["location"], headers=h).json()["spread"]
+        assert (spread["variant"], spread["seeds"], spread["finished"]) == ({}, [7, 1, 2], 3)
+        assert spread["life_km"]["sd_min"] == {
+            "runs": 3,
+            "reached": 0,
+            "min_km": None,
+            "median_km": None,
+            "max_km": None,
+        }
 
 
 def test_real_runner_runs_quick_json_end_to_end(tmp_path: Path) -> None:

@@ -6,7 +6,8 @@ from typing import Any
 
 import pytest
 
-from app.services.simulations import life_to_limits
+from app.schemas import StudyVariantPublic
+from app.services.simulations import life_to_limits, study_spread
 
 STOP = {"sd_min_mm": 22.0, "qr_min_mm": 6.5, "sh_max_mm": 36.0}
 
@@ -80,3 +81,36 @@ def test_a_job_without_records_has_no_life_to_any_limit() -> None:
         "qr_min": None,
         "sh_max": None,
     }
+
+
+def test_study_spread_groups_by_variant_and_counts_finished_runs_only() -> None:
+    def job(variant: dict[str, Any], status: str, km: float, sh: float | None) -> Any:
+        return StudyVariantPublic(
+            simulation_id="sim",
+            variant=variant,
+            status=status,
+            finish_reason=None,
+            mileage_km=km,
+            life_km={"sd_min": None, "sh_max": sh},
+        )
+
+    jobs = [
+        job({"seed": 1}, "succeeded", 250_000.0, 250_000.0),
+        job({"seed": 2}, "succeeded", 270_000.0, 270_000.0),
+        job({"seed": 3}, "succeeded", 500_000.0, None),  # capped: life beyond 500,000 km
+        job({"x": 2.7, "seed": 1}, "succeeded", 200_000.0, 200_000.0),
+        job({"x": 2.7, "seed": 2}, "running", 100_000.0, None),  # not counted yet
+    ]
+    base, variant = study_spread(jobs, [1, 2, 3, 1, 2])
+    assert (base.variant, base.seeds, base.finished) == ({}, [1, 2, 3], 3)
+    sh = base.life_km["sh_max"]
+    assert (sh.runs, sh.reached, sh.min_km, sh.median_km, sh.max_km) == (
+        3,
+        2,
+        250_000.0,
+        270_000.0,
+        None,
+    )
+    assert base.life_km["sd_min"].reached == 0 and base.life_km["sd_min"].min_km is None
+    assert (variant.variant, variant.finished) == ({"x": 2.7}, 1)
+    assert variant.life_km["sh_max"].median_km == 200_000.0

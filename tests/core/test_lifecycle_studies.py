@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from profcon_core.lifecycle.studies import StudyError, comparison_table, set_field, variants
+from profcon_core.lifecycle.studies import (
+    LifeSpread,
+    StudyError,
+    comparison_table,
+    life_spread,
+    set_field,
+    variants,
+)
 
 BASE = {
     "vehicle": {"preset": "etr500-like", "parameters": {"bogie_wheelbase_m": 3.0}},
@@ -69,3 +76,28 @@ def test_with_a_schema_a_field_left_out_at_its_default_can_be_varied() -> None:
 def test_the_schema_refuses_a_misspelt_field_or_a_bad_value(path: str, value: str) -> None:
     with pytest.raises(StudyError, match=f"{path} = '{value}' gives an invalid document"):
         set_field(BASE, path, value, validate=_schema)
+
+
+def test_life_spread_of_runs_that_all_reached_the_limit() -> None:
+    spread = life_spread([(300.0, 300.0), (100.0, 100.0), (200.0, 200.0)])
+    assert spread == LifeSpread(3, 3, 100.0, 200.0, 300.0)
+    # an even count: the mean of the two middle lives
+    assert life_spread([(km, km) for km in (400.0, 100.0, 300.0, 200.0)]).median_km == 250.0
+
+
+def test_life_spread_keeps_only_what_censored_runs_cannot_change() -> None:
+    # a run capped at 500 km without reaching the limit has a life somewhere above 500 km:
+    # the two exact lives below it stay the smallest, the largest is unknown
+    assert life_spread([(100.0, 100.0), (200.0, 200.0), (None, 500.0)]) == LifeSpread(
+        3, 2, 100.0, 200.0, None
+    )
+    # capped at 50 km, its life may be anything above 50 km: below 100, between, or above
+    # 200 km, so neither the shortest life nor the median is known
+    assert life_spread([(None, 50.0), (100.0, 100.0), (200.0, 200.0)]) == LifeSpread(
+        3, 2, None, None, None
+    )
+    # most runs censored: the shortest life is known, the median is not
+    assert life_spread([(None, 500.0), (None, 600.0), (100.0, 100.0)]) == LifeSpread(
+        3, 1, 100.0, None, None
+    )
+    assert life_spread([]) == LifeSpread(0, 0, None, None, None)

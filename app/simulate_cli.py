@@ -22,7 +22,7 @@ from typing import Any
 import typer
 from pydantic import ValidationError
 
-from app.spec import field_path, parse_spec
+from app.spec import field_path, parse_spec, version_1_document
 
 
 class SpecFileError(Exception):
@@ -67,6 +67,18 @@ def read_spec(path: Path) -> dict[str, Any]:
             lines.append(f"  {path}:{line}: {where}: {problem['msg']}")
         raise SpecFileError("\n".join(lines)) from error
     return spec.model_dump(mode="json")
+
+
+def _in_checkpoint_version(spec: dict[str, Any], stored: dict[str, Any]) -> dict[str, Any]:
+    """Return ``spec`` in the SPEC version of a checkpoint written under version 1.
+
+    A version-2 SPEC that runs as the checkpoint's version-1 one (``version_1_document``)
+    then resumes it; one that does not is refused by the comparison that follows, naming the
+    fields. Checkpoints of version 2, and version-2 SPECs resumed by them, are left alone.
+    """
+    if stored.get("spec_version", 1) != 1 or spec.get("spec_version") != 2:
+        return spec
+    return parse_spec(version_1_document(spec)).model_dump(mode="json")
 
 
 def line_of_field(text: str, parts: list[str]) -> int:
@@ -162,6 +174,7 @@ def simulate(
     started = time.perf_counter()
     if resume and checkpoint.exists():
         state = json.loads(checkpoint.read_text(encoding="utf-8"))
+        spec = _in_checkpoint_version(spec, state.get("spec") or {})
         try:
             state = runner.resume_state(state, spec)
         except runner.SpecError as error:

@@ -173,16 +173,21 @@ def rig_case() -> Case | None:
 def run_case(case: Case, work: Path, threads: int) -> Path:
     """Run (or continue) one case with ``profcon simulate``; return its output directory."""
     from app.simulate_cli import SimulationDiverged, simulate
+    from app.spec import version_1_document
     from profcon_core.lifecycle import runner
 
     out = work / case.name
     out.mkdir(parents=True, exist_ok=True)
     spec_path = out / "spec.json"
     spec_text = json.dumps(case.spec, indent=2) + "\n"
-    # a run goes on where it stopped when only its stop rules (or name) changed
+    # a run goes on where it stopped when only its stop rules (or name) changed, also when
+    # its SPEC moved to version 2 with the same physics (profcon simulate resumes it so)
     resume = spec_path.exists() and all(
         key in runner.RESUMABLE_CHANGES
-        for key in runner.spec_changes(json.loads(spec_path.read_text("utf-8")), case.spec)
+        for key in runner.spec_changes(
+            version_1_document(json.loads(spec_path.read_text("utf-8"))),
+            version_1_document(case.spec),
+        )
     )
     spec_path.write_text(spec_text, encoding="utf-8")
     started = time.perf_counter()

@@ -111,6 +111,33 @@ def test_a_run_resumed_elsewhere_says_which_updates_each_machine_computed(
     assert [s["environment"] for s in segments] == [elsewhere, environment()]
 
 
+def test_a_version_1_checkpoint_resumes_under_the_version_2_spec_of_its_physics(
+    tmp_path: Path,
+) -> None:
+    # run directories written before SPEC version 2 go on under a version-2 document that
+    # runs as theirs did, and refuse one that does not (the pairing default differs)
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["stop"]["max_iterations"] = 1
+    old = tmp_path / "v1.json"
+    old.write_text(json.dumps({**spec, "spec_version": 1}))
+    out = tmp_path / "run"
+    first = runner.invoke(cli, ["simulate", str(old), "--out", str(out), "--quiet"])
+    assert first.exit_code == 0, first.output
+    spec["stop"]["max_iterations"] = 2
+    mirrored = tmp_path / "v2.json"
+    mirrored.write_text(json.dumps({**spec, "spec_version": 2}))
+    refused = runner.invoke(cli, ["simulate", str(mirrored), "--out", str(out), "--resume"])
+    assert refused.exit_code == 2 and "written for another SPEC" in refused.output
+    assert "mission" in refused.output
+    same = tmp_path / "v2-independent.json"
+    mission = {**spec["mission"], "direction_pairs": "independent"}
+    same.write_text(json.dumps({**spec, "spec_version": 2, "mission": mission}))
+    result = runner.invoke(cli, ["simulate", str(same), "--out", str(out), "--resume", "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert json.loads((out / "summary.json").read_text())["iterations"] == 2
+    assert json.loads((out / "state.json").read_text())["spec"]["spec_version"] == 1
+
+
 def test_a_record_written_after_the_last_checkpoint_is_not_kept_twice(
     quick_run: Path, tmp_path: Path
 ) -> None:

@@ -70,11 +70,11 @@ def read_spec(path: Path) -> dict[str, Any]:
 
 
 def _in_checkpoint_version(spec: dict[str, Any], stored: dict[str, Any]) -> dict[str, Any]:
-    """Return ``spec`` in the SPEC version of a checkpoint written under version 1.
+    """Return a version-2 ``spec`` in its version-1 form when the checkpoint's SPEC is version 1.
 
     A version-2 SPEC that runs as the checkpoint's version-1 one (``version_1_document``)
     then resumes it; one that does not is refused by the comparison that follows, naming the
-    fields. Checkpoints of version 2, and version-2 SPECs resumed by them, are left alone.
+    fields. Any other pair of versions is returned as it is.
     """
     if stored.get("spec_version", 1) != 1 or spec.get("spec_version") != 2:
         return spec

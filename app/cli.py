@@ -340,7 +340,8 @@ def bench(
     result = run_benchmark(benchmark, repeats=repeats, csv_path=csv)
     typer.echo(
         f"{result['name']}: {result['metric']} = {result['value']:.6g} {result['unit']} "
-        f"(median of {result['repeats']}; min {result['min']:.6g}, max {result['max']:.6g})"
+        f"(median of {result['repeats']}; min {result['min']:.6g}, max {result['max']:.6g}); "
+        f"{result['reference']['value_in_reference_units']:.4g} in reference units"
     )
 
 

@@ -41,7 +41,7 @@ from profcon_core.lifecycle.documents import (
 )
 from profcon_core.lifecycle.maintenance import first_limit_mileages
 from profcon_core.lifecycle.studies import StudyError, life_spread, set_field
-from profcon_core.provenance import environment_id, environment_segments
+from profcon_core.provenance import environment_segments
 
 ACTIVE = ("queued", "running")
 API = "/api/v1"
@@ -300,6 +300,15 @@ def history(session: Session, owner_id: str, simulation_id: str) -> History:
         .where(IterationRecord.simulation_id == simulation_id)
         .order_by(IterationRecord.iteration)
     ).all()
+    segments = environment_segments(
+        {"iteration": r.iteration, "environment": r.record.get("environment")} for r in rows
+    )
+    # each item names its segment's environment (one digest per segment, not per row)
+    environment_of = {
+        iteration: segment["environment_id"]
+        for segment in segments
+        for iteration in range(segment["first_iteration"], segment["last_iteration"] + 1)
+    }
     items = [
         IterationPublic.model_validate(
             {
@@ -309,16 +318,11 @@ def history(session: Session, owner_id: str, simulation_id: str) -> History:
                 "wheels": r.record.get("wheels", []),
                 "stop_reason": r.record.get("stop_reason"),
                 "stop_wheel": r.record.get("stop_wheel"),
-                "environment_id": (
-                    environment_id(r.record["environment"]) if r.record.get("environment") else None
-                ),
+                "environment_id": environment_of[r.iteration],
             }
         )
         for r in rows
     ]
-    segments = environment_segments(
-        {"iteration": r.iteration, "environment": r.record.get("environment")} for r in rows
-    )
     return History(
         simulation_id=simulation_id,
         items=items,

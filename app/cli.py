@@ -338,11 +338,13 @@ def bench(
         typer.echo(f"profcon: benchmark {name!r} has no per-case table for --csv", err=True)
         raise typer.Exit(code=2)
     result = run_benchmark(benchmark, repeats=repeats, csv_path=csv)
-    typer.echo(
+    line = (
         f"{result['name']}: {result['metric']} = {result['value']:.6g} {result['unit']} "
-        f"(median of {result['repeats']}; min {result['min']:.6g}, max {result['max']:.6g}); "
-        f"{result['reference']['value_in_reference_units']:.4g} in reference units"
+        f"(median of {result['repeats']}; min {result['min']:.6g}, max {result['max']:.6g})"
     )
+    if result["reference"] is not None:
+        line += f"; {result['reference']['value_in_reference_units']:.4g} in reference units"
+    typer.echo(line)
 
 
 def main() -> None:

@@ -60,6 +60,10 @@ class Benchmark:
     write_csv : callable or None
         For benchmarks with a per-case table (``profcon bench NAME --csv FILE``): called once
         after the timed runs with the setup's inputs and the path to write.
+    timed : bool
+        Whether ``value`` depends on the machine's speed (a time or a throughput). A count
+        (instructions) does not: it has no warm-up call and no reference timing, and its
+        result's ``reference`` is null.
     """
 
     name: str
@@ -71,6 +75,7 @@ class Benchmark:
     repeats: int = 7
     higher_is_better: bool = False
     write_csv: Callable[[Any, Path], None] | None = None
+    timed: bool = True
 
 
 REFERENCE_CALLS = 4
@@ -115,6 +120,28 @@ def discover() -> dict[str, Benchmark]:
     return dict(sorted(found.items()))
 
 
+def _in_reference_units(
+    benchmark: Benchmark, values: list[float], reference_s: list[float]
+) -> dict[str, Any]:
+    """Return the ``reference`` part of a timed result: each value in reference units."""
+    # each call against the mean of the reference timed just before and just after it: the
+    # machine's speed changes within seconds, a run's median reference follows it less closely
+    adjacent = [0.5 * (a + b) for a, b in zip(reference_s[:-1], reference_s[1:], strict=True)]
+    in_reference_units = [
+        v * r if benchmark.higher_is_better else v / r
+        for v, r in zip(values, adjacent, strict=True)
+    ]
+    return {
+        "workload": REFERENCE_NAME,
+        "seconds": reference_s,
+        "median_s": statistics.median(reference_s),
+        # times divide by the reference's time, throughputs multiply: either way the figure
+        # no longer moves with the machine's speed, as far as the two share it
+        "values_in_reference_units": in_reference_units,
+        "value_in_reference_units": statistics.median(in_reference_units),
+    }
+
+
 def run_benchmark(
     benchmark: Benchmark,
     *,
@@ -133,10 +160,11 @@ def run_benchmark(
     if count < 1:
         raise ValueError(f"repeats must be >= 1, got {count}")
     inputs = benchmark.setup()
-    benchmark.run(inputs)  # warm-up: numba cache load or compile, page faults, allocator
-    reference_workload(10)  # its warm-up
+    if benchmark.timed:
+        benchmark.run(inputs)  # warm-up: numba cache load or compile, page faults, allocator
+        reference_workload(10)  # its warm-up
     values: list[float] = []
-    reference_s = [_time_reference()]
+    reference_s = [_time_reference()] if benchmark.timed else []
     extra: dict[str, Any] = {}
     for _ in range(count):
         start = time.perf_counter()
@@ -147,16 +175,9 @@ def run_benchmark(
         else:
             values.append(measured.value)
             extra = measured.extra
-        reference_s.append(_time_reference())
+        if benchmark.timed:
+            reference_s.append(_time_reference())
     value = statistics.median(values)
-    reference = statistics.median(reference_s)
-    # each call against the mean of the reference timed just before and just after it: the
-    # machine's speed changes within seconds, a run's median reference follows it less closely
-    adjacent = [0.5 * (a + b) for a, b in zip(reference_s[:-1], reference_s[1:], strict=True)]
-    in_reference_units = [
-        v * r if benchmark.higher_is_better else v / r
-        for v, r in zip(values, adjacent, strict=True)
-    ]
     result = {
         "name": benchmark.name,
         "description": benchmark.description,
@@ -170,15 +191,9 @@ def run_benchmark(
         "values": values,
         "extra": extra,
         "machine": machine_description(),
-        "reference": {
-            "workload": REFERENCE_NAME,
-            "seconds": reference_s,
-            "median_s": reference,
-            # times divide by the reference's time, throughputs multiply: either way the
-            # figure no longer moves with the machine's speed, as far as the two share it
-            "values_in_reference_units": in_reference_units,
-            "value_in_reference_units": statistics.median(in_reference_units),
-        },
+        "reference": (
+            _in_reference_units(benchmark, values, reference_s) if benchmark.timed else None
+        ),
         "measured_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     if csv_path is not None and benchmark.write_csv is not None:

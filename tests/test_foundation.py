@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -96,6 +97,44 @@ def test_benchmark_harness_reports_the_value_in_reference_units(
         assert reference["values_in_reference_units"] == pytest.approx(expected)
         assert reference["value_in_reference_units"] == pytest.approx(sorted(expected)[1])
         assert reference["workload"] == REFERENCE_NAME
+
+
+def test_a_count_benchmark_has_no_warm_up_and_no_reference(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # an instruction count does not move with the machine's speed: every call is a measured
+    # call, and no reference is timed
+    def no_reference() -> float:
+        raise AssertionError("a count benchmark timed the reference")
+
+    monkeypatch.setattr(harness, "_time_reference", no_reference)
+    values = iter([5.0, 7.0])
+    benchmark = Benchmark(
+        name="count",
+        description="a count",
+        metric="instructions per step",
+        unit="instructions",
+        setup=lambda: None,
+        run=lambda _inputs: Measurement(next(values)),
+        repeats=2,
+        timed=False,
+    )
+    result = run_benchmark(benchmark, results_dir=tmp_path)
+    assert result["values"] == [5.0, 7.0] and result["reference"] is None
+    assert json.loads((tmp_path / "count.json").read_text())["reference"] is None
+
+
+def test_the_instruction_driver_reads_back_the_kernel_arguments(tmp_path: Path) -> None:
+    from bench._instruction_driver import load_arguments, save_arguments
+
+    arguments = (np.arange(3.0), 0.5, 7, np.zeros((2, 2), dtype=np.bool_), 1e-3)
+    path = str(tmp_path / "arguments.npz")
+    save_arguments(path, arguments)
+    loaded = load_arguments(path)
+    assert [type(a) for a in loaded] == [np.ndarray, float, int, np.ndarray, float]
+    assert loaded[1:3] == [0.5, 7] and loaded[4] == 1e-3
+    np.testing.assert_array_equal(loaded[0], arguments[0])
+    assert loaded[3].dtype == np.bool_ and loaded[3].shape == (2, 2)
 
 
 def test_the_reference_workload_has_not_changed() -> None:

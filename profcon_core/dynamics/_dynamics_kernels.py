@@ -189,6 +189,20 @@ def _normal_loads(q_n, gap, wk, cosd, active, n_out):
             n_out[j] = wk[j] * pen * math.sqrt(pen) / cosd[j]
 
 
+# track cache columns beyond _body_track's nine: the time it holds (row 0) and each
+# wheelset's alignment irregularity and its slope (rows < n_ws)
+TC_TIME, TC_ALIGN, TC_ALIGN_SLOPE = 9, 10, 11
+N_TC = 12
+
+
+@kernel
+def _new_track_cache(n_bodies):
+    """Return a track cache for :func:`_evaluate`, marked as holding no time yet (NaN)."""
+    cache = np.zeros((n_bodies, N_TC))
+    cache[0, TC_TIME] = np.nan
+    return cache
+
+
 @kernel
 def _body_track(b, n_ws, b_x, par, t, tr_ds, curv, troll, head, lat, cache):
     """Cache the track quantities at body b: s, κ, κ', φt, φt', θ, Y, cos φt, sin φt."""
@@ -264,7 +278,13 @@ def _evaluate(
     act,
     nn,
 ):
-    """Right-hand side dx = f(t, x); with record, also write the contact outputs at ``row``."""
+    """Right-hand side dx = f(t, x); with record, also write the contact outputs at ``row``.
+
+    ``cache`` holds what depends on t alone (the track under every body); it is filled again
+    only when t differs from the time it holds (``cache[0, TC_TIME]``), so RK4's two mid-step
+    stages share one evaluation of the track. (The suspension's track terms are left inline:
+    kept in an array, they gave results that differ in the last bits.)
+    """
     nw = n_ws
     nr = n_rb
     nb = nw + nr
@@ -281,10 +301,17 @@ def _evaluate(
     kc = ct_data.shape[3]
 
     # ---- track at every body, body coordinates (y, psi, phi and rates) in own frames
-    for b in range(nb):
-        _body_track(b, nw, b_x, par, t, tr_ds, curv, troll, head, lat, cache)
+    if not cache[0, TC_TIME] == t:
+        for b in range(nb):
+            _body_track(b, nw, b_x, par, t, tr_ds, curv, troll, head, lat, cache)
+        for w in range(nw):
+            al, dal = _interp(align, tr_ds, cache[w, 0])
+            cache[w, TC_ALIGN] = al
+            cache[w, TC_ALIGN_SLOPE] = dal
+        cache[0, TC_TIME] = t
     for w in range(nw):
-        al, dal = _interp(align, tr_ds, cache[w, 0])
+        al = cache[w, TC_ALIGN]
+        dal = cache[w, TC_ALIGN_SLOPE]
         y_rel = x[2 * w] - x[it + w] - al
         yd_rel = x[nq + 2 * w] - x[nq + it + w] - v * dal
         i, tt = _table_index(ct_y0, ct_dy, n_tab, y_rel * 1e3)
@@ -652,7 +679,7 @@ def integrate_rk4(
     """
     nx = x0.size
     nb = n_ws + n_rb
-    cache = np.zeros((nb, 9))
+    cache = _new_track_cache(nb)
     gen = np.zeros((nb, 10))
     wsk = np.zeros((n_ws, 6))
     kc = ct_data.shape[3]
@@ -845,6 +872,7 @@ def rhs_once(
 ):
     """One evaluation of the right-hand side (for scipy's solve_ivp)."""
     nb = n_ws + n_rb
+    cache = _new_track_cache(nb)
     dx = np.empty(x.size)
     kc = ct_data.shape[3]
     oc = np.zeros((1, n_ws, 2, kc, N_OC))
@@ -895,7 +923,7 @@ def rhs_once(
         oc,
         ow,
         os_,
-        np.zeros((nb, 9)),
+        cache,
         np.zeros((nb, 10)),
         np.zeros((n_ws, 6)),
         np.zeros((2, ct_data.shape[3], N_CW)),
@@ -955,6 +983,7 @@ def record_once(
 ):
     """Write the contact outputs of state x at time t into row ``row``."""
     nb = n_ws + n_rb
+    cache = _new_track_cache(nb)
     dx = np.empty(x.size)
     _evaluate(
         t,
@@ -1001,7 +1030,7 @@ def record_once(
         oc,
         ow,
         os_,
-        np.zeros((nb, 9)),
+        cache,
         np.zeros((nb, 10)),
         np.zeros((n_ws, 6)),
         np.zeros((2, ct_data.shape[3], N_CW)),

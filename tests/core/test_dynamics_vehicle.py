@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -283,3 +284,66 @@ def test_roll_moment_balance_of_the_whole_vehicle_gives_the_load_transfer() -> N
     )
     moments = (model.mass_kg * (g * math.cos(roll) * y + heights * a_y)).sum()
     assert_allclose(transfer, moments, rtol=5e-3)
+
+
+def _kernel_arguments(model, table, case, step_s):  # type: ignore[no-untyped-def]
+    """The arguments ``simulate_case`` gives the RK4 kernel (captured, then passed on)."""
+    from unittest import mock
+
+    from profcon_core.dynamics import _dynamics_kernels as kernels
+
+    captured = []
+    real = kernels.integrate_rk4
+
+    def capture(*arguments):  # type: ignore[no-untyped-def]
+        captured.append(arguments)
+        return real(*arguments)
+
+    with mock.patch.object(kernels, "integrate_rk4", capture):
+        simulate_case(model, table, case, step_s=step_s, output_step_s=step_s)
+    (arguments,) = captured
+    return arguments
+
+
+def test_the_rk4_kernel_is_classical_rk4_on_the_right_hand_side_stage_by_stage() -> None:
+    # the kernel keeps the track under the bodies between stages at one time (RK4's two
+    # mid-step stages): it must still integrate dx/dt = f(t, x) as classical RK4 does, stage
+    # by stage from fresh evaluations, here over a transition on irregular track, where the
+    # track changes within every step
+    from profcon_core.dynamics import _dynamics_kernels as kernels
+    from profcon_core.track import IrregularitySpec
+
+    model = build_vehicle_model(vehicle_preset("etr500-like"))
+    case = dataclasses.replace(
+        _curve_case(1000.0, 100.0, 0.8), irregularities=IrregularitySpec(level="low", seed=3)
+    )
+    dt = 2e-3
+    arguments = _kernel_arguments(model, TABLE, case, dt)
+    x0, t0 = arguments[0], arguments[1]
+    body = arguments[5:-5]
+    start_m = 25.0  # the tangent's end: the transition starts at 30 m
+    steps = int((45.0 - start_m) / case.speed_m_per_s / dt)
+    state = x0.copy()
+    rows = steps + 1
+    outputs = [np.zeros((rows, *a.shape[1:])) for a in arguments[-5:-1]] + [np.zeros(rows)]
+    t_start = t0 + start_m / case.speed_m_per_s
+    final, _, converged = kernels.integrate_rk4(state, t_start, dt, steps, 1, *body, *outputs)
+    assert converged
+
+    def rk4(stale_mid_stage: bool) -> np.ndarray:
+        x = x0.copy()
+        for step in range(steps):
+            t = t_start + step * dt
+            k1 = kernels.rhs_once(t, x, *body)
+            k2 = kernels.rhs_once(t + 0.5 * dt, x + 0.5 * dt * k1, *body)
+            t3 = t if stale_mid_stage else t + 0.5 * dt
+            k3 = kernels.rhs_once(t3, x + 0.5 * dt * k2, *body)
+            k4 = kernels.rhs_once(t + dt, x + dt * k3, *body)
+            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x
+
+    scale = np.maximum(np.abs(rk4(False)), 1e-12)
+    error = np.max(np.abs(final - rk4(False)) / scale)
+    stale = np.max(np.abs(rk4(True) - rk4(False)) / scale)
+    assert error < 1e-9, error
+    assert stale > 1e3 * 1e-9, stale  # a stage on a stale track is seen

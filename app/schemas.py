@@ -314,12 +314,30 @@ class LifeSpreadPublic(BaseModel):
     max_km: float | None = Field(description="Longest life [km].")
 
 
+class SpreadRunNotCountedPublic(BaseModel):
+    """A replicate left out of a spread: still queued or running, failed or cancelled."""
+
+    simulation_id: str
+    seed: int = Field(description="Its irregularity seed.")
+    status: JobStatus
+    finish_reason: str | None = Field(
+        description="Why it ended ('cancelled'); null while it runs, and for a failed run, "
+        "whose error the job itself gives (GET /api/v1/simulations/{simulation_id})."
+    )
+
+
 class StudySpreadPublic(BaseModel):
     """One variant's life over its seeds."""
 
     variant: dict[str, Any] = Field(description="The variant's changes, the seed left out.")
     seeds: list[int] = Field(description="The seeds its jobs run with.")
     finished: int = Field(description="Jobs finished (succeeded); the others are not counted.")
+    not_counted: list[SpreadRunNotCountedPublic] = Field(
+        default_factory=list,
+        description="The variant's jobs the spread leaves out, with their seeds and status. "
+        "A replicate that failed (a profile that self-intersected, a diverged dynamics run) "
+        "may be the variant's shortest life: the spread of the others is then optimistic.",
+    )
     life_km: dict[str, LifeSpreadPublic] = Field(
         description="Per limit (as the variants' life_km), the spread of the finished runs. "
         "A run that ended without reaching a limit has a life beyond the mileage it ended "

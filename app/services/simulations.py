@@ -24,6 +24,7 @@ from app.schemas import (
     SimulationPublic,
     SnapshotPublic,
     SnapshotSummary,
+    SpreadRunNotCountedPublic,
     StudyCreate,
     StudyPublic,
     StudySpreadPublic,
@@ -544,7 +545,8 @@ def study_spread(variants: list[StudyVariantPublic], seeds: list[int]) -> list[S
     """Group a study's jobs by their changes other than the seed; each group's life spread.
 
     ``seeds``: each job's seed, in the order of ``variants``. Only finished jobs count
-    (``succeeded``: a limit, a mileage or iteration cap, no wear); a job that ended without
+    (``succeeded``: a limit, a mileage or iteration cap, no wear), the others are listed as
+    not counted; a job that ended without
     reaching a limit is censored at its mileage
     (:func:`~profcon_core.lifecycle.studies.life_spread`).
     """
@@ -561,6 +563,16 @@ def study_spread(variants: list[StudyVariantPublic], seeds: list[int]) -> list[S
                 variant=json.loads(key),
                 seeds=[seed for _, seed in members],
                 finished=len(finished),
+                not_counted=[
+                    SpreadRunNotCountedPublic(
+                        simulation_id=m.simulation_id,
+                        seed=seed,
+                        status=m.status,
+                        finish_reason=m.finish_reason,
+                    )
+                    for m, seed in members
+                    if m.status != "succeeded"
+                ],
                 life_km={
                     limit: LifeSpreadPublic.model_validate(
                         dataclasses.asdict(

@@ -86,7 +86,7 @@ def test_a_job_without_records_has_no_life_to_any_limit() -> None:
 def test_study_spread_groups_by_variant_and_counts_finished_runs_only() -> None:
     def job(variant: dict[str, Any], status: str, km: float, sh: float | None) -> Any:
         return StudyVariantPublic(
-            simulation_id="sim",
+            simulation_id=f"sim-{status}-{variant.get('seed')}",
             variant=variant,
             status=status,
             finish_reason=None,
@@ -100,9 +100,10 @@ def test_study_spread_groups_by_variant_and_counts_finished_runs_only() -> None:
         job({"seed": 3}, "succeeded", 500_000.0, None),  # capped: life beyond 500,000 km
         job({"x": 2.7, "seed": 1}, "succeeded", 200_000.0, 200_000.0),
         job({"x": 2.7, "seed": 2}, "running", 100_000.0, None),  # not counted yet
+        job({"x": 2.7, "seed": 3}, "failed", 150_000.0, None),  # not counted, but listed
     ]
-    base, variant = study_spread(jobs, [1, 2, 3, 1, 2])
-    assert (base.variant, base.seeds, base.finished) == ({}, [1, 2, 3], 3)
+    base, variant = study_spread(jobs, [1, 2, 3, 1, 2, 3])
+    assert (base.variant, base.seeds, base.finished, base.not_counted) == ({}, [1, 2, 3], 3, [])
     sh = base.life_km["sh_max"]
     assert (sh.runs, sh.reached, sh.min_km, sh.median_km, sh.max_km) == (
         3,
@@ -113,4 +114,8 @@ def test_study_spread_groups_by_variant_and_counts_finished_runs_only() -> None:
     )
     assert base.life_km["sd_min"].reached == 0 and base.life_km["sd_min"].min_km is None
     assert (variant.variant, variant.finished) == ({"x": 2.7}, 1)
+    assert [(r.seed, r.status, r.simulation_id) for r in variant.not_counted] == [
+        (2, "running", "sim-running-2"),
+        (3, "failed", "sim-failed-3"),
+    ]
     assert variant.life_km["sh_max"].median_km == 200_000.0

@@ -56,6 +56,13 @@ def read_spec(path: Path) -> dict[str, Any]:
         for key, kind in (("wheel", "wheel"), ("rail", "rail")):
             ref = profiles.get(key)
             if isinstance(ref, dict) and "file" in ref:
+                if len(ref) > 1:
+                    others = ", ".join(sorted(k for k in ref if k != "file"))
+                    line = line_of_field(text, ["profiles", key])
+                    raise SpecFileError(
+                        f"{path}:{line}: profiles.{key}: a file reference takes 'file' alone "
+                        f"(it also gives {others})"
+                    )
                 profiles[key] = _profile_points(path.parent / str(ref["file"]), kind, key)
     try:
         spec = parse_spec(document)
@@ -66,7 +73,16 @@ def read_spec(path: Path) -> dict[str, Any]:
             line = line_of_field(text, where.split(".")) if problem["loc"] else 1
             lines.append(f"  {path}:{line}: {where}: {problem['msg']}")
         raise SpecFileError("\n".join(lines)) from error
-    return spec.model_dump(mode="json")
+    document = spec.model_dump(mode="json")
+    from profcon_core.lifecycle import runner
+
+    try:
+        runner.check_spec(document)
+    except runner.SpecError as error:
+        where = str(error).partition(": ")[0]
+        line = line_of_field(text, where.split("."))
+        raise SpecFileError(f"{path}: the SPEC is not valid:\n  {path}:{line}: {error}") from error
+    return document
 
 
 def _in_checkpoint_version(spec: dict[str, Any], stored: dict[str, Any]) -> dict[str, Any]:

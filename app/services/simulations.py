@@ -34,7 +34,7 @@ from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
 from app.services.new_wheels import new_wheel_metrics
 from app.spec import SimulationSpec, StopRules, field_path
-from profcon_core.lifecycle import loop, outputs
+from profcon_core.lifecycle import loop, outputs, runner
 from profcon_core.lifecycle.documents import (
     STATE_FORMAT,
     record_from_document,
@@ -91,8 +91,14 @@ def _resolve(session: Session, owner_id: str, spec: SimulationSpec) -> dict[str,
         document["mission"]["track"] = resolve_track(
             session, owner_id, document["mission"]["track"]
         )
-    # The resolved document is still a valid SPEC (inline definitions only): check it.
+    # The resolved document is still a valid SPEC (inline definitions only): check it, and
+    # what only the core can see (a built-in's name and kind, a vehicle's masses, ...)
     SimulationSpec.model_validate(document)
+    try:
+        runner.check_spec(document)
+    except runner.SpecError as error:
+        field, _, message = str(error).partition(": ")
+        raise validation(field, message or field) from error
     return document
 
 
@@ -410,9 +416,10 @@ def create_study(
                     f"variations.{i}.path",
                     "the study gives seeds: vary the seed there, or here, not both",
                 )
-    variants: list[tuple[dict[str, Any], SimulationSpec]] = []
+    # (changes, SPEC, where the changes come from in the request: None for the base)
+    variants: list[tuple[dict[str, Any], SimulationSpec, str | None]] = []
     if body.include_base:
-        variants.append(({}, body.base))
+        variants.append(({}, body.base, None))
     for i, variation in enumerate(body.variations):
         for j, value in enumerate(variation.values):
             try:
@@ -425,11 +432,11 @@ def create_study(
                     f"variations.{i}.values.{j}",
                     f"{variation.path} = {value!r} gives an invalid SPEC: {_short(error)}",
                 ) from error
-            variants.append(({variation.path: value}, spec))
+            variants.append(({variation.path: value}, spec, f"variations.{i}.values.{j}"))
     if body.seeds is not None:
         variants = [
-            ({**variant, "seed": seed}, spec.model_copy(update={"seed": seed}))
-            for variant, spec in variants
+            ({**variant, "seed": seed}, spec.model_copy(update={"seed": seed}), where)
+            for variant, spec, where in variants
             for seed in body.seeds
         ]
     _check_quota(session, owner_id, len(variants), max_active)
@@ -443,13 +450,22 @@ def create_study(
     session.add(study)
     session.flush()
     ids: list[str] = []
-    for variant, spec in variants:
+    for variant, spec, where in variants:
+        try:
+            document = _resolve(session, owner_id, spec)
+        except ProblemError as error:
+            if where is None or error.status != 422:
+                raise
+            path, value = next(iter(variant.items()))
+            raise validation(
+                where, f"{path} = {value!r} gives an invalid SPEC: {error.detail}"
+            ) from error
         row = Simulation(
             id=new_id("sim"),
             owner_id=owner_id,
             study_id=study.id,
             variant=variant,
-            spec=_resolve(session, owner_id, spec),
+            spec=document,
             status="queued",
         )
         session.add(row)

@@ -32,7 +32,7 @@ from profcon_core.lifecycle.mission import WearMission
 from profcon_core.lifecycle.rig import RollerRigMission, rig_mission_from_spec
 from profcon_core.lifecycle.state import LifecycleState, WheelState
 from profcon_core.lifecycle.update import SmoothingUpdater
-from profcon_core.profiles import Profile, builtin, flange_parameters
+from profcon_core.profiles import Profile, ProfileError, builtin, flange_parameters
 from profcon_core.provenance import environment
 from profcon_core.track import (
     Mission,
@@ -65,7 +65,11 @@ def _profile(ref: Mapping[str, Any], field: str, kind: str) -> Profile:
         except (KeyError, ValueError) as error:
             raise SpecError(f"{field}.builtin: {error}") from error
     elif "points" in ref:
-        profile = Profile(ref["points"], kind=kind, name=str(ref.get("name") or ""), source=field)  # type: ignore[arg-type]
+        name = str(ref.get("name") or "")
+        try:
+            profile = Profile(ref["points"], kind=kind, name=name, source=field)  # type: ignore[arg-type]
+        except ProfileError as error:
+            raise SpecError(f"{field}.points: {str(error).removeprefix(field + ': ')}") from error
     else:
         raise SpecError(f"{field}: give a built-in name or points (stored ids are resolved first)")
     if profile.kind != kind:
@@ -198,6 +202,27 @@ def wear_law_from_spec(document: Mapping[str, Any]) -> RegimeWearLaw:
             )
         )
     return RegimeWearLaw(tuple(regimes), source=str(document.get("name", "")))
+
+
+def check_spec(spec: Mapping[str, Any]) -> None:
+    """Raise :class:`SpecError` for what the SPEC's schema cannot see, without building it.
+
+    A built-in profile's name and kind, the vehicle (a preset's name, an axle load too small
+    for its masses, changed parameters the vehicle refuses), the wear law's regimes and a
+    track mission's sections: the checks :func:`simulation` makes on its way, here without
+    the vehicle model, the contact tables or any kernel, so that the service can refuse a
+    request at once (422) and ``profcon simulate`` before it starts.
+    """
+    profiles = spec.get("profiles") or {}
+    _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
+    _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
+    vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
+    law = spec.get("wear_law") or {}
+    if law.get("regimes"):
+        wear_law_from_spec(law)
+    mission = spec.get("mission") or {}
+    if mission.get("rig") is None and mission.get("track") is not None:
+        mission_from_spec(mission, seed=int(spec.get("seed", 0)))
 
 
 @dataclasses.dataclass(frozen=True)

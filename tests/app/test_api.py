@@ -104,6 +104,37 @@ def test_physically_absurd_specs_are_422(api: Api, mutate: Any, field: str) -> N
     assert field in [e["field"] for e in body["errors"]], body
 
 
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"profiles": {"rail": {"builtin": "S1002"}}}, "profiles.rail"),
+        ({"vehicle": {"axle_load_kn": 10.0}}, "vehicle.axle_load_kn"),
+    ],
+    ids=["wheel-as-rail", "axle-load-below-the-masses"],
+)
+def test_what_only_the_core_can_check_is_422_at_submission(
+    api: Api, change: dict[str, Any], field: str
+) -> None:
+    # refused at once, not queued to fail in a worker
+    spec = quick_spec()
+    spec.update(change)
+    body = _problem(api.client.post("/api/v1/simulations", json=spec, headers=api.headers()), 422)
+    assert [e["field"] for e in body["errors"]] == [field], body
+    listed = api.client.get("/api/v1/simulations", headers=api.headers()).json()
+    assert listed["items"] == []
+
+
+def test_a_study_variant_only_the_core_refuses_is_422_naming_the_variation(api: Api) -> None:
+    study = {
+        "name": "light",
+        "base": quick_spec(vehicle={"base_preset": "etr500-like"}),
+        "variations": [{"path": "vehicle.axle_load_kn", "values": [170.0, 10.0]}],
+    }
+    body = _problem(api.client.post("/api/v1/studies", json=study, headers=api.headers()), 422)
+    assert [e["field"] for e in body["errors"]] == ["variations.0.values.1"], body
+    assert "vehicle.axle_load_kn" in body["errors"][0]["message"]
+
+
 def test_nan_and_infinity_are_422_not_500(api: Api) -> None:
     # Starlette parses JSON with json.loads, which accepts NaN and Infinity literals.
     for literal in ("NaN", "Infinity", "-Infinity"):

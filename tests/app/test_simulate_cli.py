@@ -6,6 +6,7 @@ import csv
 import io
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner
@@ -222,6 +223,45 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
     # the document's own path: no union tag ("inline") in it
     assert f"{path}:{bad_line}: mission.track.sections.0.radius_m:" in result.output
     assert f"{path}:{first_section}: mission.track.sections.0.length_m:" in result.output
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "says"),
+    [
+        ({"profiles": {"wheel": {"builtin": "S1003"}}}, "profiles.wheel.builtin", "s1002"),
+        ({"profiles": {"rail": {"builtin": "S1002"}}}, "profiles.rail", "a wheel profile"),
+        (
+            {"vehicle": {"base_preset": "etr500-like", "axle_load_kn": 10.0}},
+            "vehicle.axle_load_kn",
+            "too small",
+        ),
+    ],
+    ids=["unknown-builtin", "wheel-as-rail", "axle-load-below-the-masses"],
+)
+def test_what_only_the_core_can_check_is_named_with_its_line_not_a_traceback(
+    tmp_path: Path, change: dict[str, Any], field: str, says: str
+) -> None:
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    for key, value in change.items():
+        spec[key] = value if key == "vehicle" else {**spec.get(key, {}), **value}
+    path = tmp_path / "spec.json"
+    text = json.dumps(spec, indent=2)
+    path.write_text(text)
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    line = line_of_field(text, field.split("."))
+    assert line > 1 and f"{path}:{line}: {field}: " in result.output and says in result.output
+
+
+def test_a_file_reference_with_another_reference_is_refused(tmp_path: Path) -> None:
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["profiles"]["wheel"] = {"file": "wheel.csv", "builtin": "S1002"}
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(spec, indent=2))
+    result = runner.invoke(cli, ["simulate", str(path)])
+    assert result.exit_code == 2
+    assert "profiles.wheel: a file reference takes 'file' alone" in result.output
 
 
 @pytest.mark.parametrize(

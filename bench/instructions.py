@@ -16,8 +16,10 @@ loading of the kernels from the figure.
 
 The kernels are compiled for ``NUMBA_CPU_NAME=generic`` (x86-64 without extensions) in the
 count, whatever the host: valgrind does not run AVX-512 code, and the count is then one of the
-source code and the compiler, comparable between machines with the same numba and LLVM.
-Needs valgrind (Debian's package) on the PATH.
+source code and the compiler, comparable between machines with the same numba and LLVM. One
+compile gives the same count run after run (to under one instruction per step); compiling the
+same source again moved it by up to 0.3 % with the same results to the bit, so a smaller change
+is judged only between two compiles made the same way. Needs valgrind (Debian's package).
 """
 
 from __future__ import annotations

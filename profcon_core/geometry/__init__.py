@@ -7,6 +7,7 @@ towards the right rail (the right wheel flanges).
 
 from profcon_core.geometry.conicity import equivalent_conicity, equivalent_conicity_of_pair
 from profcon_core.geometry.contact import (
+    BACK_TO_BACK_MM,
     ContactTable,
     GapProfile,
     GapProfiles,
@@ -17,6 +18,7 @@ from profcon_core.geometry.contact import (
 )
 
 __all__ = [
+    "BACK_TO_BACK_MM",
     "ContactTable",
     "GapProfile",
     "GapProfiles",

@@ -634,6 +634,11 @@ def _check_positive(name: str, value: float) -> float:
     return v
 
 
+BACK_TO_BACK_MM = 1360.0
+"""Distance between the inner faces of a wheelset's two wheels (standard gauge) [mm]: with
+the two flange thicknesses Sd it gives the wheelset's own gauge, SR = AR + 2 Sd (EN 15313)."""
+
+
 def contact_table(
     wheel: Profile,
     rail: Profile,
@@ -645,7 +650,7 @@ def contact_table(
     yaw_rad: npt.ArrayLike = 0.0,
     gauge_mm: float = 1435.0,
     gauge_measuring_depth_mm: float = 14.0,
-    back_to_back_mm: float = 1360.0,
+    back_to_back_mm: float = BACK_TO_BACK_MM,
     rail_inclination: float = 1.0 / 40.0,
     nominal_rolling_radius_mm: float = 460.0,
     left_wheel: Profile | None = None,

@@ -20,7 +20,7 @@ from typing import Literal
 import numpy as np
 
 from profcon_core.dynamics import DynamicsResult
-from profcon_core.geometry import ContactTable, contact_table
+from profcon_core.geometry import BACK_TO_BACK_MM, ContactTable, contact_table
 from profcon_core.lifecycle.loop import LifecycleDivergence, MissionWear, WheelMissionWear
 from profcon_core.lifecycle.state import FloatArray, LifecycleState, WheelState
 from profcon_core.lifecycle.update import arc_length_parameter
@@ -104,7 +104,7 @@ class MissionSettings:
     rail: Profile
     gauge_mm: float = 1435.0
     rail_inclination: float = 1.0 / 40.0
-    back_to_back_mm: float = 1360.0
+    back_to_back_mm: float = BACK_TO_BACK_MM
     nominal_rolling_radius_mm: float = 460.0
     wear_law: RegimeWearLaw = R8T_ON_UIC60_900A
     density_kg_per_m3: float = 7800.0

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from profcon_core.dynamics import build_vehicle_model
-from profcon_core.geometry import equivalent_conicity_of_pair
+from profcon_core.geometry import BACK_TO_BACK_MM, equivalent_conicity_of_pair
 from profcon_core.lifecycle import loop
 from profcon_core.lifecycle.deposit import LocalContactOptions
 from profcon_core.lifecycle.documents import STATE_FORMAT, stop_rules_from_spec
@@ -204,23 +204,50 @@ def wear_law_from_spec(document: Mapping[str, Any]) -> RegimeWearLaw:
     return RegimeWearLaw(tuple(regimes), source=str(document.get("name", "")))
 
 
+def _check_wheelset_fits(
+    wheel: Profile, profiles: Mapping[str, Any], mission: Mapping[str, Any]
+) -> None:
+    """Refuse a track gauge that the new wheelset does not fit between the rails.
+
+    The wheelset's own gauge is SR = AR + 2 Sd (EN 15313: the back-to-back AR,
+    :data:`~profcon_core.geometry.BACK_TO_BACK_MM`, and the new wheels' flange thickness):
+    a track gauge not wider leaves no free play, and the contact geometry has no meaning.
+    """
+    sd_mm = float(flange_parameters(wheel).sd_mm)
+    sr_mm = BACK_TO_BACK_MM + 2.0 * sd_mm
+    gauges = [("profiles.gauge_mm", profiles.get("gauge_mm", 1435.0))]
+    gauges += [
+        (f"mission.rail_geometries.{i}.gauge_mm", entry.get("gauge_mm"))
+        for i, entry in enumerate(mission.get("rail_geometries") or ())
+    ]
+    for field, gauge in gauges:
+        if gauge is not None and float(gauge) <= sr_mm:
+            raise SpecError(
+                f"{field}: the wheelset does not fit the track: the gauge {float(gauge):g} mm is "
+                f"not wider than the wheelset's own, SR = back-to-back {BACK_TO_BACK_MM:g} mm + "
+                f"2 Sd ({sd_mm:.2f} mm) = {sr_mm:.1f} mm"
+            )
+
+
 def check_spec(spec: Mapping[str, Any]) -> None:
     """Raise :class:`SpecError` for what the SPEC's schema cannot see, without building it.
 
-    A built-in profile's name and kind, the vehicle (a preset's name, an axle load too small
-    for its masses, changed parameters the vehicle refuses), the wear law's regimes and a
-    track mission's sections: the checks :func:`simulation` makes on its way, here without
-    the vehicle model, the contact tables or any kernel, so that the service can refuse a
-    request at once (422) and ``profcon simulate`` before it starts.
+    A built-in profile's name and kind, a track gauge the new wheelset does not fit, the
+    vehicle (a preset's name, an axle load too small for its masses, changed parameters the
+    vehicle refuses), the wear law's regimes and a track mission's sections: checks that
+    :func:`simulation` makes on its way, here without the vehicle model,
+    the contact tables or any kernel, so that the service can refuse a request at once (422)
+    and ``profcon simulate`` before it starts.
     """
     profiles = spec.get("profiles") or {}
-    _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
+    wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
     _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
+    mission = spec.get("mission") or {}
+    _check_wheelset_fits(wheel, profiles, mission)
     vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
     law = spec.get("wear_law") or {}
     if law.get("regimes"):
         wear_law_from_spec(law)
-    mission = spec.get("mission") or {}
     if mission.get("rig") is None and mission.get("track") is not None:
         mission_from_spec(mission, seed=int(spec.get("seed", 0)))
 
@@ -263,6 +290,7 @@ def _build(spec: Mapping[str, Any]) -> Simulation:
     profiles = spec.get("profiles") or {}
     wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
     rail = _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
+    _check_wheelset_fits(wheel, profiles, spec["mission"])
     vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
     numerics = spec.get("numerics") or {}
     cells = int(numerics.get("fastsim_cells", 20))

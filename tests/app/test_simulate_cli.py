@@ -235,8 +235,10 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
             "vehicle.axle_load_kn",
             "too small",
         ),
+        # S1002's Sd 32.5 mm: the wheelset's own gauge SR = 1360 + 2 x 32.5 = 1425 mm
+        ({"profiles": {"gauge_mm": 1420.0}}, "profiles.gauge_mm", "does not fit the track"),
     ],
-    ids=["unknown-builtin", "wheel-as-rail", "axle-load-below-the-masses"],
+    ids=["unknown-builtin", "wheel-as-rail", "axle-load-below-the-masses", "gauge-below-sr"],
 )
 def test_what_only_the_core_can_check_is_named_with_its_line_not_a_traceback(
     tmp_path: Path, change: dict[str, Any], field: str, says: str

@@ -314,8 +314,9 @@ def test_the_rk4_kernel_is_classical_rk4_on_the_right_hand_side_stage_by_stage()
     from profcon_core.track import IrregularitySpec
 
     model = build_vehicle_model(vehicle_preset("etr500-like"))
-    case = dataclasses.replace(
-        _curve_case(1000.0, 100.0, 0.8), irregularities=IrregularitySpec(level="low", seed=3)
+    curve = _curve_case(1000.0, 100.0, 0.8)
+    case = dataclasses.replace(  # into the transition only: the conical table spans +-20 mm
+        curve, sections=curve.sections[:2], irregularities=IrregularitySpec(level="low", seed=3)
     )
     dt = 2e-3
     arguments = _kernel_arguments(model, TABLE, case, dt)

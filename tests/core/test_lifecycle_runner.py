@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from app.spec import parse_spec
-from profcon_core.lifecycle import LifecycleState, runner
+from profcon_core.lifecycle import LifecycleDivergence, LifecycleState, runner
 
 SMALL = {
     "name": "runner test: one short curve",
@@ -186,3 +186,31 @@ def test_resume_refuses_a_spec_that_changes_the_physics(two_steps: Any) -> None:
     # the label may change
     renamed = runner.resume_state(after, _spec(name="renamed"))
     assert renamed["spec"]["name"] == "renamed" and runner.finished(renamed) is None
+
+
+def test_a_gauge_the_new_wheelset_does_not_fit_is_named_before_anything_is_built() -> None:
+    # EN 15313: the wheelset's own gauge SR = back-to-back (1360 mm) + 2 Sd; S1002's Sd is
+    # 32.5 mm (EN 13715), so SR = 1425 mm and a track gauge must be wider
+    mission = copy.deepcopy(SMALL["mission"])
+    mission["rail_geometries"] = [
+        {"gauge_mm": 1435.0, "rail_inclination": 0.025},
+        {"gauge_mm": 1424.0, "rail_inclination": 0.025},
+    ]
+    refused = r"^mission\.rail_geometries\.1\.gauge_mm: .*1425\.0"
+    with pytest.raises(runner.SpecError, match=refused):
+        runner.check_spec(_spec(mission=mission))
+    with pytest.raises(runner.SpecError, match=r"^profiles\.gauge_mm: the wheelset does not fit"):
+        runner.simulation(_spec(profiles={"gauge_mm": 1425.0}))
+    runner.check_spec(_spec(profiles={"gauge_mm": 1426.0}))  # 1 mm of free play fits
+
+
+def test_a_wheelset_beyond_its_contact_table_stops_the_life_with_the_reason() -> None:
+    # On a gauge of 1465 mm the new S1002 wheelset has 40 mm of free play (SR = 1425 mm,
+    # EN 15313), 20 mm each side, beyond the life's tables of +-15 mm: past the edge a table
+    # holds the edge's contacts, no flange stops the wheelset, and the wear would be computed
+    # on contacts that are not there (the Direttissima mission at this gauge ran on,
+    # unchecked, to 121 m off the track)
+    state = runner.initial_state(_spec(profiles={"gauge_mm": 1465.0}))
+    with pytest.raises(LifecycleDivergence, match=r"beyond its contact table's lateral range"):
+        runner.step(state)
+    runner.step(runner.initial_state(_spec(profiles={"gauge_mm": 1440.0})))  # within it

@@ -357,8 +357,9 @@ def sample_track(
     step_m : float, keyword-only
         Grid step, > 0. [m]
     lead_m : float, keyword-only
-        Straight track added before the first and after the last section (room for the bogies
-        ahead of and behind the reference point). [m]
+        Track added before the first and after the last section (room for the bogies ahead
+        of and behind the reference point): straight, or the curve that begins or ends the
+        sections carried on. [m]
     irregularities : IrregularitySpec or None, keyword-only
         Seeded random alignment and cross-level, added on top of the design geometry.
 
@@ -395,6 +396,14 @@ def sample_track(
             kappa[inside] = k0 + (k1 - k0) * t
             roll[inside] = r0 + (r1 - r0) * t
         start = end
+    # the lead track carries a curve at either end on: only the bodies ahead of and behind
+    # the reference point run on it, and a step to straight track there (a curve that ends
+    # the case) would throw the leading wheelsets across the flangeway in the case's last
+    # metres, where the case itself has no track to speak of
+    for lead, section in ((s < lead_m, sections[0]), (s >= start, sections[-1])):
+        if section.kind == "curve":
+            kappa[lead] = section.curvature_per_m
+            roll[lead] = section.track_roll_rad
     heading = np.concatenate(([0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * step_m)))
     lateral = np.concatenate(([0.0], np.cumsum(0.5 * (heading[1:] + heading[:-1]) * step_m)))
     alignment = np.zeros(n)

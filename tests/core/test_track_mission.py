@@ -80,6 +80,21 @@ def test_sampled_curve_turns_by_its_angle_and_cant_has_the_right_sign() -> None:
     assert math.isclose(track.roll_rad[mid], -math.asin(0.120 / 1.5))
 
 
+def test_the_lead_track_carries_on_a_curve_that_begins_or_ends_the_sections() -> None:
+    # the lead is for the bodies ahead of and behind the reference point: straight after a
+    # transition that runs out to straight track, the curve itself after a curve (a step
+    # to straight track there would be a kink no real track has)
+    curve = TrackSection("curve", 200.0, 1000.0, 120.0, 1)
+    ending = sample_track([TrackSection("transition", 100.0), curve], step_m=0.5, lead_m=20.0)
+    after = ending.s_m >= 20.0 + 300.0
+    assert np.all(ending.curvature_per_m[after] == 1e-3)
+    assert np.all(ending.roll_rad[after] == curve.track_roll_rad)
+    assert np.all(ending.curvature_per_m[ending.s_m < 20.0] == 0.0)  # before the transition
+    starting = sample_track([curve, TrackSection("transition", 100.0)], step_m=0.5, lead_m=20.0)
+    assert np.all(starting.curvature_per_m[starting.s_m < 20.0] == 1e-3)
+    assert np.all(starting.curvature_per_m[starting.s_m >= 20.0 + 300.0] == 0.0)
+
+
 def test_mirrored_case_flips_curvature_and_cant() -> None:
     case = direttissima_mission(directions=(1,)).cases[0]
     a = sample_track(case.sections)

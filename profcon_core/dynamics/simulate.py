@@ -34,6 +34,7 @@ __all__ = [
     "CONTACT_OUTPUTS",
     "creep_step_limit",
     "DynamicsResult",
+    "OffTableError",
     "RigCondition",
     "TrackFlexibility",
     "simulate_case",
@@ -201,6 +202,38 @@ class DynamicsResult:
         """State at the last output. [mixed units]"""
         out: FloatArray = self.state[-1]
         return out
+
+
+class OffTableError(RuntimeError):
+    """A wheelset ran beyond its contact table's lateral range (names case, wheelset, place).
+
+    Past its last shift a table holds its edge's contacts (the kernel clamps the shift to the
+    grid), so no flange stops the wheelset and where wheel and rail touch is unknown: a run
+    that got there has no meaning from that point on, though it "converged".
+    """
+
+
+def _check_within_tables(
+    name: str,
+    tables: tuple[DynamicsContactTable, ...],
+    shift_mm: FloatArray,
+    distance_m: FloatArray,
+) -> None:
+    """Raise :class:`OffTableError` if an output row's shift [mm] lies beyond its table."""
+    for w in range(shift_mm.shape[1]):
+        grid = tables[w].lateral_shift_mm
+        lo, hi = float(grid[0]), float(grid[-1])
+        outside = np.flatnonzero((shift_mm[:, w] < lo) | (shift_mm[:, w] > hi))
+        if outside.size:
+            row = int(outside[0])
+            raise OffTableError(
+                f"in case {name!r}, wheelset {w + 1} ran {shift_mm[row, w]:+.1f} mm off centre, "
+                f"beyond its contact table's lateral range ({lo:g} to {hi:g} mm), at s = "
+                f"{float(distance_m[row]):.1f} m: there the table cannot say where wheel and "
+                "rail touch. A track gauge that leaves the wheelset more free play each side "
+                "than the table spans (the gauge against the wheelset's own, back-to-back + 2 "
+                "Sd) lets it run that far, as does a derailment"
+            )
 
 
 def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> None:
@@ -530,6 +563,7 @@ def _run(
             f"dynamics of {name!r} diverged (non-finite state) after t = {last:.4g} s with "
             f"step_s = {step_s:g} s and method {method!r}; reduce step_s"
         )
+    _check_within_tables(name, tables, os_[:rows, :, _k.OS_YREL] * 1e3, ot[:rows] * speed)
     return DynamicsResult(
         name=name,
         time_s=ot[:rows],
@@ -629,6 +663,8 @@ def simulate_case(
     RuntimeError
         If the state becomes non-finite (step too large for the model); the message names the
         case, the time reached, the step and the method.
+    OffTableError
+        If a wheelset's shift leaves its contact table's lateral range (a ``RuntimeError``).
     """
     if not isinstance(model, VehicleModel):
         raise TypeError("model must be a VehicleModel")
@@ -927,7 +963,8 @@ def simulate_mission(
     Raises
     ------
     RuntimeError
-        If a run diverges (non-finite state); the message names the case.
+        If a run diverges (non-finite state) or a wheelset leaves its contact table
+        (:class:`OffTableError`); the message names the case.
     """
     tables = wheelset_tables(model, table)
     return [simulate_case(model, tables, case, **options) for case in mission.cases]

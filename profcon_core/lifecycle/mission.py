@@ -57,12 +57,7 @@ from typing import Any, Literal
 import numpy as np
 
 from profcon_core import config
-from profcon_core.dynamics import (
-    DynamicsContactTable,
-    DynamicsResult,
-    VehicleModel,
-    from_geometry,
-)
+from profcon_core.dynamics import DynamicsContactTable, OffTableError, VehicleModel, from_geometry
 from profcon_core.dynamics.simulate import simulate_case
 from profcon_core.lifecycle.deposit import (
     SIDES,
@@ -87,35 +82,6 @@ irregularities' draws (which are seeded by the iteration's seed plus the case in
 
 TableArg = DynamicsContactTable | list[DynamicsContactTable]
 """One contact table for every wheelset, or one per wheelset (:func:`simulate_case`)."""
-
-
-def check_within_tables(run: DynamicsResult, table: TableArg) -> None:
-    """Refuse a run in which a wheelset's shift left its contact table's lateral range.
-
-    Beyond its last shift a table holds its edge's contacts (the dynamics kernel clamps), so
-    where wheel and rail touch there is unknown and the wear computed from it has no meaning:
-    the shift of every output row must lie within the range.
-
-    Raises
-    ------
-    LifecycleDivergence
-        Naming the case, the wheelset, the range and where it was left.
-    """
-    shift_mm = np.asarray(run.wheelset_shift_m) * 1e3
-    for w in range(shift_mm.shape[1]):
-        grid = (table[w] if isinstance(table, list) else table).lateral_shift_mm
-        lo, hi = float(grid[0]), float(grid[-1])
-        outside = np.flatnonzero((shift_mm[:, w] < lo) | (shift_mm[:, w] > hi))
-        if outside.size:
-            row = int(outside[0])
-            raise LifecycleDivergence(
-                f"in case {run.name!r}, wheelset {w + 1} ran {shift_mm[row, w]:+.1f} mm off "
-                f"centre, beyond its contact table's lateral range ({lo:g} to {hi:g} mm), at "
-                f"s = {float(run.distance_m[row]):.1f} m: there the table cannot say where wheel "
-                "and rail touch. A track gauge that leaves the wheelset more free play each "
-                "side than the table spans (the gauge against the wheelset's own, back-to-back "
-                "+ 2 Sd) lets it run that far, as does a derailment"
-            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -413,6 +379,8 @@ class WearMission(MissionSettings):
                 # case beyond the step's stability limit runs at a shorter step, not at all
                 **{"adapt_step": True, **self.dynamics_options},
             )
+        except OffTableError as error:
+            raise LifecycleDivergence(str(error)) from error
         except RuntimeError as error:
             raise LifecycleDivergence(f"the dynamics diverged: {error}") from error
         except ValueError as error:  # e.g. a step too large for the creep damping at low speed
@@ -420,7 +388,6 @@ class WearMission(MissionSettings):
                 f"case {case.name!r} cannot be run with these numerics ({error}); lower "
                 "numerics.step_s"
             ) from error
-        check_within_tables(run, table)
         return run_wear(
             run,
             grids,

@@ -102,10 +102,9 @@ def test_leading_wheelset_attacks_with_about_semi_wheelbase_over_radius() -> Non
     assert np.all((ratio > 0.7) & (ratio < 1.6)), ratio
     assert np.all(result.wheelset_lateral_m[steady][:, [0, 2]] < -7e-3)  # on the flange
     # the case ends in the curve: the lead track beyond carries it on, and no wheelset leaves
-    # the table in the last metres (a step to straight track there threw them 30 mm across)
-    from profcon_core.lifecycle.mission import check_within_tables
-
-    check_within_tables(result, TABLE)
+    # the +-20 mm table in the last metres (a step to straight track there threw them 30 mm
+    # across, which simulate_case now refuses)
+    assert np.max(np.abs(result.wheelset_shift_m)) < 12e-3
 
 
 def test_left_and_right_curves_mirror_each_other() -> None:

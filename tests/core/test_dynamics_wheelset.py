@@ -152,11 +152,13 @@ def test_roller_rig_lateral_force_balance_and_flange_contact() -> None:
 
 def test_standing_wheelset_has_no_creep_forces_and_carries_the_imposed_loads() -> None:
     # v = 0: no rolling, no creepage (Kalker's theory is for rolling); the imposed wheel loads
-    # are carried as normal forces N cos δ = Q (single tread contact, no creep force)
+    # are carried as normal forces N cos δ = Q (single tread contact, no creep force). The
+    # unequal loads on the cone push the wheelset sideways and nothing resists at v = 0: it
+    # leaves the +-20 mm table after 0.13 s, so the test stops at 0.05 s (about 3 mm)
     table = conical_contact_table(conicity=LAMBDA)
     model = single_wheelset_model()
     (result,) = simulate_roller_rig(
-        model, table, [RigCondition(50e3, 70e3, speed_m_per_s=0.0, duration_s=0.5)]
+        model, table, [RigCondition(50e3, 70e3, speed_m_per_s=0.0, duration_s=0.05)]
     )
     assert np.all(result.output("creep_force_long_n") == 0.0)
     assert np.all(result.output("creep_force_lat_n") == 0.0)

@@ -42,17 +42,14 @@ def main(argv: list[str]) -> int:
     path, steps = argv[0], int(argv[1])
     arguments = load_arguments(path)
     # integrate_rk4(x0, t0, dt, n_steps, n_every, *model_and_track, oc, ow, os_, ox, ot)
-    x0, t0, dt, _, n_every = arguments[:5]
+    x0, t0, dt, case_steps, n_every = arguments[:5]
+    if not 0 <= steps <= case_steps:
+        raise SystemExit(f"steps must be in 0..{case_steps}, got {steps}")
     body = arguments[5:-5]
-    oc, ow, os_, ox, _ = arguments[-5:]
-    rows = steps // n_every + 1
-    outputs = (
-        np.zeros((rows, *oc.shape[1:])),
-        np.zeros((rows, *ow.shape[1:])),
-        np.zeros((rows, *os_.shape[1:])),
-        np.zeros((rows, *ox.shape[1:])),
-        np.zeros(rows),
-    )
+    # the whole case's output arrays, as loaded, whatever the steps: allocating arrays sized
+    # by the steps would put the allocator's work (whose memset depends on its history) into
+    # the difference between two runs
+    outputs = arguments[-5:]
     integrate: Any = kernels.integrate_rk4  # a numba dispatcher: its signature is the kernel's
     _, _, converged = integrate(x0, t0, dt, steps, n_every, *body, *outputs)
     print(steps if converged else -1)

@@ -18,8 +18,9 @@ The kernels are compiled for ``NUMBA_CPU_NAME=generic`` (x86-64 without extensio
 count, whatever the host: valgrind does not run AVX-512 code, and the count is then one of the
 source code and the compiler, comparable between machines with the same numba and LLVM. One
 compile gives the same count run after run (to under one instruction per step); compiling the
-same source again moved it by up to 0.3 % with the same results to the bit, so a smaller change
-is judged only between two compiles made the same way. Needs valgrind (Debian's package).
+same source again moved it by 0.03 %, with the same results to the bit. The child keeps
+OpenBLAS to one thread: its idle worker threads spin, for a count that follows the wall time.
+Needs valgrind (Debian's package).
 """
 
 from __future__ import annotations
@@ -50,6 +51,10 @@ def _child_environment() -> dict[str, str]:
     env["NUMBA_CPU_NAME"] = KERNEL_TARGET
     env.pop("NUMBA_CPU_FEATURES", None)  # generic implies none
     env["PYTHONHASHSEED"] = "0"  # the imports' dictionaries take the same paths every run
+    # NumPy's and SciPy's OpenBLAS start worker threads at import that spin while idle: their
+    # instructions depend on the wall time, tens of millions a run (seen with callgrind)
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        env[name] = "1"
     return env
 
 
@@ -58,9 +63,33 @@ def _valgrind_version() -> str:
     return done.stdout.strip()
 
 
+def kernel_arguments(
+    model: Any, table: Any, case: Any, *, step_s: float, output_step_s: float
+) -> tuple[Any, ...]:
+    """Return the arguments :func:`~profcon_core.dynamics.simulate_case` gives the RK4 kernel.
+
+    The case is run once with the kernel wrapped to record its one call (a case the steady
+    shortcut or a step adaptation splits into several calls is refused).
+    """
+    from profcon_core.dynamics import _dynamics_kernels, simulate_case
+
+    captured: list[tuple[Any, ...]] = []
+    real: Any = _dynamics_kernels.integrate_rk4
+
+    def capture(*arguments: Any) -> Any:
+        captured.append(arguments)
+        return real(*arguments)
+
+    with mock.patch.object(_dynamics_kernels, "integrate_rk4", capture):
+        simulate_case(model, table, case, step_s=step_s, output_step_s=output_step_s)
+    if len(captured) != 1:
+        raise RuntimeError(f"expected one kernel call for the case, saw {len(captured)}")
+    return captured[0]
+
+
 def _setup() -> dict[str, Any]:
     from profcon_core import geometry, profiles
-    from profcon_core.dynamics import _dynamics_kernels, build_vehicle_model, simulate_case
+    from profcon_core.dynamics import build_vehicle_model
     from profcon_core.dynamics.contact_table import from_geometry
     from profcon_core.track import direttissima_mission
     from profcon_core.vehicle import vehicle_preset
@@ -75,24 +104,14 @@ def _setup() -> dict[str, Any]:
     table = from_geometry(geo)
     model = build_vehicle_model(vehicle_preset("etr500-like"))
     case = direttissima_mission().cases[CASE_INDEX]
-    captured: list[tuple[Any, ...]] = []
-    real: Any = _dynamics_kernels.integrate_rk4
-
-    def capture(*arguments: Any) -> Any:
-        captured.append(arguments)
-        return real(*arguments)
-
-    with mock.patch.object(_dynamics_kernels, "integrate_rk4", capture):
-        simulate_case(model, table, case, step_s=STEP_S, output_step_s=OUTPUT_STEP_S)
-    if len(captured) != 1:
-        raise RuntimeError(f"expected one kernel call for the case, saw {len(captured)}")
+    arguments = kernel_arguments(model, table, case, step_s=STEP_S, output_step_s=OUTPUT_STEP_S)
     workdir = tempfile.TemporaryDirectory(prefix="profcon-instructions-")
     path = str(Path(workdir.name) / "arguments.npz")
-    save_arguments(path, captured[0])
+    save_arguments(path, arguments)
     inputs = {
         "workdir": workdir,
         "arguments": path,
-        "steps": int(captured[0][3]),
+        "steps": int(arguments[3]),
         "case": case.name,
         "speed_m_per_s": case.speed_m_per_s,
     }

@@ -290,25 +290,6 @@ def test_roll_moment_balance_of_the_whole_vehicle_gives_the_load_transfer() -> N
     assert_allclose(transfer, moments, rtol=5e-3)
 
 
-def _kernel_arguments(model, table, case, step_s):  # type: ignore[no-untyped-def]
-    """The arguments ``simulate_case`` gives the RK4 kernel (captured, then passed on)."""
-    from unittest import mock
-
-    from profcon_core.dynamics import _dynamics_kernels as kernels
-
-    captured = []
-    real = kernels.integrate_rk4
-
-    def capture(*arguments):  # type: ignore[no-untyped-def]
-        captured.append(arguments)
-        return real(*arguments)
-
-    with mock.patch.object(kernels, "integrate_rk4", capture):
-        simulate_case(model, table, case, step_s=step_s, output_step_s=step_s)
-    (arguments,) = captured
-    return arguments
-
-
 def test_the_rk4_kernel_is_classical_rk4_on_the_right_hand_side_stage_by_stage() -> None:
     # the kernel keeps the track under the bodies between stages at one time (RK4's two
     # mid-step stages): it must still integrate dx/dt = f(t, x) as classical RK4 does, stage
@@ -323,7 +304,9 @@ def test_the_rk4_kernel_is_classical_rk4_on_the_right_hand_side_stage_by_stage()
         curve, sections=curve.sections[:2], irregularities=IrregularitySpec(level="low", seed=3)
     )
     dt = 2e-3
-    arguments = _kernel_arguments(model, TABLE, case, dt)
+    from bench.instructions import kernel_arguments
+
+    arguments = kernel_arguments(model, TABLE, case, step_s=dt, output_step_s=dt)
     x0, t0 = arguments[0], arguments[1]
     body = arguments[5:-5]
     start_m = 25.0  # the tangent's end: the transition starts at 30 m

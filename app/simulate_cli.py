@@ -79,8 +79,7 @@ def read_spec(path: Path) -> dict[str, Any]:
     try:
         runner.check_spec(document)
     except runner.SpecError as error:
-        where = str(error).partition(": ")[0]
-        line = line_of_field(text, where.split("."))
+        line = line_of_field(text, error.field.split("."))
         raise SpecFileError(f"{path}: the SPEC is not valid:\n  {path}:{line}: {error}") from error
     return document
 

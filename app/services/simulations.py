@@ -97,8 +97,7 @@ def _resolve(session: Session, owner_id: str, spec: SimulationSpec) -> dict[str,
     try:
         runner.check_spec(document)
     except runner.SpecError as error:
-        field, _, message = str(error).partition(": ")
-        raise validation(field, message or field) from error
+        raise validation(error.field, error.reason) from error
     return document
 
 

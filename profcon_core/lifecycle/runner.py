@@ -54,7 +54,20 @@ WHEEL_GRID_SPACING_MM = 0.25
 
 
 class SpecError(ValueError):
-    """The SPEC document cannot be turned into a simulation (names the field)."""
+    """The SPEC document cannot be turned into a simulation (names the field).
+
+    The message is ``"<dotted field path>: <what is wrong>"``.
+    """
+
+    @property
+    def field(self) -> str:
+        """The dotted path of the field the message names."""
+        return str(self).partition(": ")[0]
+
+    @property
+    def reason(self) -> str:
+        """What is wrong with the field (the message without its path)."""
+        return str(self).partition(": ")[2] or str(self)
 
 
 # ------------------------------------------------------------------ SPEC -> core objects
@@ -229,6 +242,13 @@ def _check_wheelset_fits(
             )
 
 
+def _wheel_and_rail(profiles: Mapping[str, Any]) -> tuple[Profile, Profile]:
+    """Return the SPEC's new wheel and rail profiles (S1002 and UIC60 when it gives none)."""
+    wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
+    rail = _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
+    return wheel, rail
+
+
 def check_spec(spec: Mapping[str, Any]) -> None:
     """Raise :class:`SpecError` for what the SPEC's schema cannot see, without building it.
 
@@ -240,8 +260,7 @@ def check_spec(spec: Mapping[str, Any]) -> None:
     and ``profcon simulate`` before it starts.
     """
     profiles = spec.get("profiles") or {}
-    wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
-    _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
+    wheel, _ = _wheel_and_rail(profiles)
     mission = spec.get("mission") or {}
     _check_wheelset_fits(wheel, profiles, mission)
     vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
@@ -288,8 +307,7 @@ class Simulation:
 
 def _build(spec: Mapping[str, Any]) -> Simulation:
     profiles = spec.get("profiles") or {}
-    wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
-    rail = _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
+    wheel, rail = _wheel_and_rail(profiles)
     _check_wheelset_fits(wheel, profiles, spec["mission"])
     vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
     numerics = spec.get("numerics") or {}

@@ -412,30 +412,32 @@ def _evaluate(
         # forces along dir on body i (+force) and j (-force), both applied at the midpoint of
         # the two (displaced) attachment points: the pair is collinear, so an element exerts
         # no net couple (a preloaded spring sheared by Δ shares the P·Δ moment equally between
-        # its ends, as a clamped flexicoil does) and the vehicle's moment balance is exact
-        h0 = 0.5 * (-psi_j * by + psi_i * ay)
-        h1 = 0.5 * (yj + psi_j * bx - phi_j * bz - (yi + psi_i * ax - phi_i * az))
-        h2 = 0.5 * (phi_j * by - phi_i * ay)
-        p0 = ax - psi_i * ay + h0
-        p1 = ay + psi_i * ax - phi_i * az + h1
-        p2 = az + phi_i * ay + h2
-        fx = force if dr == 0 else 0.0
-        fy = force if dr == 1 else 0.0
-        fz = force if dr == 2 else 0.0
-        gen[bi, 6] += fy
-        gen[bi, 7] += p1 * fz - p2 * fy
-        gen[bi, 8] += p0 * fy - p1 * fx
-        gen[bi, 9] += fz
-        if bj >= 0:
-            psj = gen[bj, 1]
-            phj = gen[bj, 2]
-            q0 = bx - psj * by - h0
-            q1 = by + psj * bx - phj * bz - h1
-            q2 = bz + phj * by - h2
-            gen[bj, 6] -= fy
-            gen[bj, 7] -= q1 * fz - q2 * fy
-            gen[bj, 8] -= q0 * fy - q1 * fx
-            gen[bj, 9] -= fz
+        # its ends, as a clamped flexicoil does) and the vehicle's moment balance is exact.
+        # The force has the one component along dir, so only the lever arms across it count.
+        if dr == 1:  # lateral: Fy, roll moment -p_z Fy, yaw moment p_x Fy
+            h0 = 0.5 * (-psi_j * by + psi_i * ay)
+            h2 = 0.5 * (phi_j * by - phi_i * ay)
+            gen[bi, 6] += force
+            gen[bi, 7] -= (az + phi_i * ay + h2) * force
+            gen[bi, 8] += (ax - psi_i * ay + h0) * force
+            if bj >= 0:
+                gen[bj, 6] -= force
+                gen[bj, 7] += (bz + gen[bj, 2] * by - h2) * force
+                gen[bj, 8] -= (bx - gen[bj, 1] * by - h0) * force
+        else:  # longitudinal Fx (yaw moment -p_y Fx) or vertical Fz (roll moment p_y Fz)
+            h1 = 0.5 * (yj + psi_j * bx - phi_j * bz - (yi + psi_i * ax - phi_i * az))
+            arm_i = (ay + psi_i * ax - phi_i * az + h1) * force
+            arm_j = (by + gen[bj, 1] * bx - gen[bj, 2] * bz - h1) * force if bj >= 0 else 0.0
+            if dr == 0:
+                gen[bi, 8] -= arm_i
+                if bj >= 0:
+                    gen[bj, 8] += arm_j
+            else:
+                gen[bi, 7] += arm_i
+                gen[bi, 9] += force
+                if bj >= 0:
+                    gen[bj, 7] -= arm_j
+                    gen[bj, 9] -= force
 
     # ---- rigid bodies
     for r in range(nr):

@@ -6,9 +6,9 @@ relative to the SPEC's folder); it is read here and sent on as points. The servi
 paths from a request.
 
 Writes into DIR: ``history.csv`` (one row per iteration and wheel), ``profiles/iteration_NNN.csv``
-(the worn profiles and cumulative wear), ``state.json`` (the checkpoint ``--resume`` continues
-from), ``summary.json`` and the PNG plots ``profile-evolution.png``, ``flange-parameters.png``
-and ``wear-regimes.png``.
+(the worn profiles and cumulative wear), ``state.json`` and ``history.jsonl`` (the checkpoint
+and the iteration records ``--resume`` continues from), ``summary.json`` and the PNG plots
+``profile-evolution.png``, ``flange-parameters.png`` and ``wear-regimes.png``.
 """
 
 from __future__ import annotations
@@ -22,11 +22,14 @@ from typing import Any
 import typer
 from pydantic import ValidationError
 
-from app.spec import field_path, parse_spec, version_1_document
+from app.spec import field_path, parse_spec, problem_message, version_1_document
 
 
 class SpecFileError(Exception):
-    """A SPEC file that cannot be used; the message names the file, line or field."""
+    """An input the command cannot use; the message names the file (and a SPEC's line and field).
+
+    The SPEC, a profile file it names, the output folder or the checkpoint in it.
+    """
 
 
 class SimulationDiverged(Exception):
@@ -43,12 +46,20 @@ def read_spec(path: Path) -> dict[str, Any]:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise SpecFileError(f"{path}: cannot read the SPEC ({error.strerror})") from error
+    except UnicodeDecodeError as error:
+        line = path.read_bytes()[: error.start].count(b"\n") + 1
+        raise SpecFileError(
+            f"{path}:{line}: not UTF-8 text (byte {error.object[error.start]:#04x}); JSON is "
+            "UTF-8: save the SPEC as UTF-8"
+        ) from error
     try:
         document = json.loads(text)
     except json.JSONDecodeError as error:
         raise SpecFileError(
             f"{path}:{error.lineno}:{error.colno}: not valid JSON ({error.msg})"
         ) from error
+    except RecursionError as error:
+        raise SpecFileError(f"{path}: the JSON is nested too deeply to be a SPEC") from error
     if not isinstance(document, dict):
         raise SpecFileError(f"{path}: the SPEC must be a JSON object")
     profiles = document.get("profiles")
@@ -56,14 +67,22 @@ def read_spec(path: Path) -> dict[str, Any]:
         for key, kind in (("wheel", "wheel"), ("rail", "rail")):
             ref = profiles.get(key)
             if isinstance(ref, dict) and "file" in ref:
+                line = line_of_field(text, ["profiles", key, "file"])
+                invalid = f"{path}: the SPEC is not valid:\n  {path}:{line}: profiles.{key}"
                 if len(ref) > 1:
                     others = ", ".join(sorted(k for k in ref if k != "file"))
-                    line = line_of_field(text, ["profiles", key])
                     raise SpecFileError(
-                        f"{path}:{line}: profiles.{key}: a file reference takes 'file' alone "
-                        f"(it also gives {others})"
+                        f"{invalid}: a file reference takes 'file' alone (it also gives {others})"
                     )
-                profiles[key] = _profile_points(path.parent / str(ref["file"]), kind, key)
+                if not isinstance(ref["file"], str) or not ref["file"]:
+                    raise SpecFileError(
+                        f"{invalid}.file: must be a path (a string, relative to the SPEC's "
+                        f"folder), got {json.dumps(ref['file'])}"
+                    )
+                try:
+                    profiles[key] = _profile_points(path.parent / ref["file"], kind)
+                except SpecFileError as error:
+                    raise SpecFileError(f"{invalid}.file: {error}") from error
     try:
         spec = parse_spec(document)
     except ValidationError as error:
@@ -71,7 +90,7 @@ def read_spec(path: Path) -> dict[str, Any]:
         for problem in error.errors():
             where = field_path(problem["loc"]) if problem["loc"] else "(document)"
             line = line_of_field(text, where.split(".")) if problem["loc"] else 1
-            lines.append(f"  {path}:{line}: {where}: {problem['msg']}")
+            lines.append(f"  {path}:{line}: {where}: {problem_message(problem)}")
         raise SpecFileError("\n".join(lines)) from error
     document = spec.model_dump(mode="json")
     from profcon_core.lifecycle import runner
@@ -143,15 +162,15 @@ def _member(decoder: json.JSONDecoder, text: str, start: int, part: str) -> int 
     return found
 
 
-def _profile_points(path: Path, kind: str, key: str) -> dict[str, Any]:
+def _profile_points(path: Path, kind: str) -> dict[str, Any]:
     from profcon_core.profiles import ProfileError, load
 
     try:
         profile = load(path, kind=kind)  # type: ignore[arg-type]
     except ProfileError as error:
-        raise SpecFileError(f"profiles.{key}.file: {error}") from error
+        raise SpecFileError(str(error)) from error
     except OSError as error:
-        raise SpecFileError(f"profiles.{key}.file: {path}: {error.strerror}") from error
+        raise SpecFileError(f"{path}: {error.strerror}") from error
     return {"points": profile.points_mm.tolist(), "name": profile.name or path.name}
 
 
@@ -182,20 +201,24 @@ def simulate(
     spec = read_spec(spec_path)
     if threads == 0:
         threads = os.cpu_count() or 1
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "profiles").mkdir(exist_ok=True)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "profiles").mkdir(exist_ok=True)
+    except OSError as error:
+        raise SpecFileError(
+            f"--out {out_dir}: cannot make the output folder there ({error.strerror})"
+        ) from error
     checkpoint = out_dir / "state.json"
     history_path = out_dir / "history.jsonl"
     started = time.perf_counter()
     if resume and checkpoint.exists():
-        state = json.loads(checkpoint.read_text(encoding="utf-8"))
+        state, records = _read_checkpoint(checkpoint, history_path)
         spec = _in_checkpoint_version(spec, state.get("spec") or {})
         try:
             state = runner.resume_state(state, spec)
         except runner.SpecError as error:
             raise SpecFileError(f"{checkpoint}: was written for another SPEC: {error}") from error
         checkpoint.write_text(json.dumps(state), encoding="utf-8")
-        records = [json.loads(line) for line in history_path.read_text().splitlines() if line]
         resumed = LifecycleState.from_dict(state["loop"])
         # a run stopped by what its mission computed ("no_wear") stays as it was: its last
         # record is that of the mission that found no wear, one past the state's iteration
@@ -294,7 +317,7 @@ def simulate(
         ),
         "computed_on": environment_segments(records),
         "files": sorted(
-            ["history.csv", "state.json", "summary.json", *plots]
+            ["history.csv", "history.jsonl", "state.json", "summary.json", *plots]
             + [f"profiles/{p.name}" for p in (out_dir / "profiles").glob("*.csv")]
         ),
     }
@@ -306,6 +329,46 @@ def simulate(
             summary,
         )
     return summary
+
+
+CHECKPOINT_KEYS = ("spec", "iteration", "loop")
+"""Keys of ``state.json`` that ``--resume`` reads (``runner.initial_state``)."""
+
+
+def _read_checkpoint(
+    checkpoint: Path, history_path: Path
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Return the checkpoint ``state.json`` and the records of ``history.jsonl`` beside it."""
+    try:
+        state = json.loads(checkpoint.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise SpecFileError(
+            f"{checkpoint}: not a checkpoint of profcon simulate ({error}); remove it or the "
+            "folder to start afresh"
+        ) from error
+    missing = [key for key in CHECKPOINT_KEYS if not isinstance(state, dict) or key not in state]
+    if missing:
+        raise SpecFileError(
+            f"{checkpoint}: not a checkpoint of profcon simulate (no {', '.join(missing)}); "
+            "remove it or the folder to start afresh"
+        )
+    records = []
+    try:
+        lines = history_path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as error:
+        raise SpecFileError(
+            f"{history_path}: cannot read the history to resume ({error})"
+        ) from error
+    for number, line in enumerate(lines, start=1):
+        if not line:
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError as error:
+            raise SpecFileError(
+                f"{history_path}:{number}: not a history record ({error.msg})"
+            ) from error
+    return state, records
 
 
 def _snapshot(path: Path, wheel: str, mileages: list[float]) -> tuple[float, Any]:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import math
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
@@ -58,11 +59,16 @@ class _Strict(BaseModel):
 
 
 # ---------------------------------------------------------------- profiles
+MIN_POINTS = 20
+"""Fewest points of an inline profile: ``profcon_core.profiles.Profile``'s own minimum (kept
+here so that the schema, and not only the core, says so; a test holds the two equal)."""
+
+
 class ProfilePoints(_Strict):
     """A profile given inline as points (lateral y, vertical z) in millimetres."""
 
     points: list[tuple[FiniteFloat, FiniteFloat]] = Field(
-        min_length=5,
+        min_length=MIN_POINTS,
         max_length=20000,
         description="Profile points (y, z) in order along the profile [mm]; y lateral from the "
         "tread datum (wheels) or the rail centre (rails), z vertical [mm].",
@@ -147,6 +153,12 @@ ProfileRef = Annotated[
 ]
 
 
+GAUGE_MIN_MM = 600.0
+GAUGE_MAX_MM = 1700.0
+"""The track gauges a SPEC takes [mm] (checked by :func:`_checked_gauge_mm`, shown in the
+schema), from narrow gauge to beyond the broadest in use (Iberian, 1668 mm)."""
+
+
 class Profiles(_Strict):
     """Wheel and rail profiles and how the rail is laid."""
 
@@ -168,6 +180,7 @@ class Profiles(_Strict):
     )
     gauge_mm: FiniteFloat = Field(
         default=1435.0,
+        json_schema_extra={"minimum": GAUGE_MIN_MM, "maximum": GAUGE_MAX_MM},
         description="Track gauge, 14 mm below the rail top [mm].",
     )
 
@@ -180,8 +193,10 @@ class Profiles(_Strict):
 def _checked_gauge_mm(value: float) -> float:
     if 1.0 < value < 10.0:
         raise ValueError(f"gauge_mm is {value!r}: looks like metres, give millimetres")
-    if not 600.0 <= value <= 1700.0:
-        raise ValueError(f"gauge_mm is {value!r} mm; it must be within 600..1700 mm")
+    if not GAUGE_MIN_MM <= value <= GAUGE_MAX_MM:
+        raise ValueError(
+            f"gauge_mm is {value!r} mm; it must be within {GAUGE_MIN_MM:g}..{GAUGE_MAX_MM:g} mm"
+        )
     return value
 
 
@@ -240,7 +255,8 @@ class VehicleParameters(_Strict):
         max_length=100,
         description="Any other parameter of the vehicle model by its name in "
         "profcon_core.vehicle.VehicleParameters (the name carries the unit, e.g. "
-        "'yaw_damper_damping_n_s_per_m' [N s/m]); see docs/spec.md.",
+        "'yaw_damper_damping_n_s_per_m' [N s/m]); the names are listed at the end of "
+        "docs/spec.md.",
     )
 
     @field_validator("overrides")
@@ -249,7 +265,12 @@ class VehicleParameters(_Strict):
         known = vehicle_parameter_names()
         for name, value in overrides.items():
             if name not in known:
-                raise ValueError(f"unknown vehicle parameter {name!r}")
+                close = difflib.get_close_matches(name, sorted(known), n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ValueError(
+                    f"unknown vehicle parameter {name!r}{hint}; the names are listed at the end "
+                    "of docs/spec.md"
+                )
             if value <= 0.0 and not name.endswith("_height_m"):
                 raise ValueError(f"vehicle parameter {name!r} must be > 0, got {value!r}")
         return overrides
@@ -286,6 +307,11 @@ VehicleRef = Annotated[
 
 
 # ---------------------------------------------------------------- mission track
+MIN_CURVE_RADIUS_M = 50.0
+"""Smallest curve radius a SPEC takes [m]: below any running line's, so a smaller one is
+taken for kilometres given as metres."""
+
+
 class TrackSection(_Strict):
     """One section of the mission track (cf. Braghin et al. 2006, Table 3)."""
 
@@ -297,19 +323,30 @@ class TrackSection(_Strict):
     radius_m: FiniteFloat | None = Field(
         default=None,
         validate_default=True,
-        description="Curve radius, > 0; the side is given by 'direction' [m].",
+        json_schema_extra={"minimum": MIN_CURVE_RADIUS_M},
+        description="Curve radius (required on a curve, omitted on a tangent); the side is "
+        "given by 'direction' [m].",
     )
     direction: Literal["left", "right"] = Field(
-        default="left", description="Which way a curve turns in the direction of travel."
+        default="left",
+        description="Which way a curve turns in the direction of travel (not used on a tangent).",
     )
     transition_length_m: FiniteFloat = Field(
-        default=0.0, ge=0.0, le=1.0e4, description="Length of each transition of a curve [m]."
+        default=0.0,
+        ge=0.0,
+        le=1.0e4,
+        description="Length of each transition of a curve; 0 on a tangent [m].",
     )
     cant_mm: FiniteFloat = Field(
-        default=0.0, ge=0.0, le=200.0, description="Cant (superelevation) of a curve [mm]."
+        default=0.0,
+        ge=0.0,
+        le=200.0,
+        description="Cant (superelevation) of a curve; 0 on a tangent [mm].",
     )
     speed_kmh: FiniteFloat = Field(
-        ge=0.0, le=400.0, description="Vehicle speed on the section [km/h]; > 0."
+        le=400.0,
+        json_schema_extra={"exclusiveMinimum": 0.0},
+        description="Vehicle speed on the section [km/h].",
     )
     occurrence: FiniteFloat = Field(
         default=1.0,
@@ -332,11 +369,22 @@ class TrackSection(_Strict):
                 raise ValueError(
                     f"radius_m must be > 0 (got {value!r}); give the side in 'direction'"
                 )
-            if value < 50.0:
-                raise ValueError(f"radius_m is {value!r}: below 50 m (kilometres given?)")
+            if value < MIN_CURVE_RADIUS_M:
+                raise ValueError(
+                    f"radius_m is {value!r}: below {MIN_CURVE_RADIUS_M:g} m (kilometres given?)"
+                )
         elif value is not None:
             raise ValueError("radius_m must be omitted on a tangent section")
         return value
+
+    @model_validator(mode="after")
+    def _curve_fields_on_curves(self) -> TrackSection:
+        # a tangent has no cant and no transitions: a value there would be dropped unseen
+        if self.kind == "tangent":
+            for name in ("cant_mm", "transition_length_m"):
+                if getattr(self, name) != 0.0:
+                    raise ValueError(f"{name} must be omitted (or 0) on a tangent section")
+        return self
 
     @field_validator("cant_mm")
     @classmethod
@@ -604,7 +652,10 @@ def _choice_left_out_at_default(
 class RailGeometry(_Strict):
     """Gauge and rail inclination of a share of the line's track."""
 
-    gauge_mm: FiniteFloat = Field(description="Track gauge, 14 mm below the rail top [mm].")
+    gauge_mm: FiniteFloat = Field(
+        json_schema_extra={"minimum": GAUGE_MIN_MM, "maximum": GAUGE_MAX_MM},
+        description="Track gauge, 14 mm below the rail top [mm].",
+    )
     rail_inclination: FiniteFloat = Field(
         ge=0.0, le=0.1, description="Rail cant as a slope (1:40 = 0.025) [-]."
     )
@@ -799,6 +850,19 @@ class WearLaw(_Strict):
     @field_validator("regimes")
     @classmethod
     def _contiguous(cls, regimes: list[WearRegime]) -> list[WearRegime]:
+        # the law covers every wear index from 0 up, each regime on [lower, upper)
+        if regimes[0].lower_n_per_mm2 != 0.0:
+            raise ValueError(
+                f"regime 0 must start at 0 N/mm² (got {regimes[0].lower_n_per_mm2!r}): the law "
+                "gives the wear rate of every wear index x >= 0"
+            )
+        for i, regime in enumerate(regimes):
+            upper = regime.upper_n_per_mm2
+            if upper is not None and not upper > regime.lower_n_per_mm2:
+                raise ValueError(
+                    f"regime {i} must end above where it starts ({upper!r} <= "
+                    f"{regime.lower_n_per_mm2!r} N/mm²): regimes go in increasing x"
+                )
         for i in range(1, len(regimes)):
             previous = regimes[i - 1].upper_n_per_mm2
             if previous is None or abs(previous - regimes[i].lower_n_per_mm2) > 1e-12:
@@ -806,13 +870,18 @@ class WearLaw(_Strict):
         return regimes
 
 
+MIN_THRESHOLD_MM = 1.0e-3
+"""Smallest update threshold a SPEC takes [mm]: 1 µm, below which metres given as millimetres
+are suspected."""
+
+
 class UpdateRule(_Strict):
     """When and how the profile is updated (Braghin et al. 2006, section 4.4)."""
 
     threshold_mm: FiniteFloat = Field(
         default=0.1,
-        gt=0.0,
         le=1.0,
+        json_schema_extra={"minimum": MIN_THRESHOLD_MM},
         description=(
             "Maximum cumulative wear depth between two profile updates, as the update "
             "removes it (after the moving average and the smoothing spline) [mm]."
@@ -846,7 +915,9 @@ class UpdateRule(_Strict):
     @field_validator("threshold_mm")
     @classmethod
     def _threshold_in_mm(cls, value: float) -> float:
-        if value < 1.0e-3:
+        if value <= 0.0:
+            raise ValueError(f"threshold_mm must be > 0, got {value!r}")
+        if value < MIN_THRESHOLD_MM:
             raise ValueError(
                 f"threshold_mm is {value!r}: below 1 µm (metres given as millimetres?)"
             )
@@ -882,7 +953,7 @@ class Numerics(_Strict):
 
     step_s: FiniteFloat = Field(
         default=2.0e-3,
-        gt=0.0,
+        ge=1.0e-5,  # 10 µs: a life at a shorter step would run for days, not fail
         le=0.01,
         description="Integration step of the dynamics (RK4). A case whose creep damping needs "
         "a shorter one (worn, conforming profiles) runs at the longest stable step that divides "
@@ -893,7 +964,8 @@ class Numerics(_Strict):
         default=0.02,
         gt=0.0,
         le=0.5,
-        description="Output step of the dynamics; the wear is evaluated at each output [s].",
+        description="Output step of the dynamics, a whole multiple of step_s; the wear is "
+        "evaluated at each output [s].",
     )
     table_step_mm: FiniteFloat = Field(
         default=0.05,
@@ -911,6 +983,18 @@ class Numerics(_Strict):
         default=False,
         description="Pass the spin creepage to FASTSIM (the paper neglects it, section 4.2).",
     )
+
+    @model_validator(mode="after")
+    def _output_step_is_a_multiple(self) -> Numerics:
+        # the dynamics records every round(output / step) steps: any other output step would
+        # silently become that multiple
+        ratio = self.output_step_s / self.step_s  # at most 0.5 / 1e-5 by the bounds
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(
+                f"output_step_s ({self.output_step_s!r} s) must be a whole multiple of step_s "
+                f"({self.step_s!r} s), at least 1"
+            )
+        return self
 
 
 def vehicle_parameter_names() -> frozenset[str]:
@@ -1024,11 +1108,43 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
         parts = parts[1:]
     cleaned: list[str] = []
     for i, part in enumerate(parts):
-        after_reference = bool(cleaned) and cleaned[-1] in _REFERENCE_FIELDS
-        if part in _REFERENCE_TAGS and after_reference and i + 1 < len(parts):
+        # pydantic puts the union's tag right after the reference field, also when the value
+        # is not an object at all (then the tag is last); a field of the same name further on
+        # (``profiles.wheel.builtin``) follows the tag, not the reference field
+        if part in _REFERENCE_TAGS and i > 0 and parts[i - 1] in _REFERENCE_FIELDS:
             continue
         cleaned.append(part)
     return ".".join(cleaned) or "body"
+
+
+def problem_message(problem: Mapping[str, Any]) -> str:
+    """Return what a pydantic error says, without the ``Value error, `` of a validator's own.
+
+    A reference field given as a bare value (``"vehicle": "etr500-like"``) is told the objects
+    it takes.
+    """
+    message = str(problem.get("msg", "invalid"))
+    if problem.get("type") == "value_error":
+        message = message.removeprefix("Value error, ")
+    loc = [str(part) for part in problem.get("loc", ())]
+    if (
+        problem.get("type") in ("model_type", "dict_type", "model_attributes_type")
+        and len(loc) >= 2
+        and loc[-2] in _REFERENCE_FIELDS
+        and loc[-1] in _REFERENCE_TAGS
+    ):
+        message += f"; {loc[-2]} takes an object, e.g. " + _REFERENCE_EXAMPLES.get(
+            loc[-2], '{"id": ...}'
+        )
+    return message
+
+
+_REFERENCE_EXAMPLES = {
+    "wheel": '{"builtin": "S1002"}',
+    "rail": '{"builtin": "UIC60"}',
+    "vehicle": '{"preset": "etr500-like"}',
+    "track": '{"builtin": "direttissima"}',
+}
 
 
 def version_1_document(document: Mapping[str, Any]) -> dict[str, Any]:

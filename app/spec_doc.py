@@ -9,7 +9,7 @@ import json
 import sys
 from typing import Any
 
-from app.spec import SPEC_VERSION, SimulationSpec
+from app.spec import SPEC_VERSION, SimulationSpec, vehicle_parameter_names
 
 INTRO = f"""# The simulation SPEC (version {SPEC_VERSION})
 
@@ -56,6 +56,8 @@ def _type(prop: dict[str, Any]) -> str:
     if "const" in prop:
         return json.dumps(prop["const"])
     kind = prop.get("type", "object")
+    if kind == "array" and "prefixItems" in prop:  # a tuple: (y, z)
+        return "[" + ", ".join(_type(item) for item in prop["prefixItems"]) + "]"
     if kind == "array":
         return f"list of {_type(prop.get('items', {}))}"
     if kind == "object" and "additionalProperties" in prop:
@@ -64,10 +66,10 @@ def _type(prop: dict[str, Any]) -> str:
 
 
 def _bounds(prop: dict[str, Any]) -> str:
+    parts = []
     options = prop.get("anyOf") or prop.get("oneOf")
     if options:  # an optional number carries its bounds on the number's branch
-        return ", ".join(filter(None, (_bounds(option) for option in options)))
-    parts = []
+        parts = [bound for bound in (_bounds(option) for option in options) if bound]
     for key, symbol in (
         ("exclusiveMinimum", ">"),
         ("minimum", ">="),
@@ -76,6 +78,8 @@ def _bounds(prop: dict[str, Any]) -> str:
     ):
         if key in prop:
             parts.append(f"{symbol} {prop[key]}")
+    if "minItems" in prop or "maxItems" in prop:
+        parts.append(f"{prop.get('minItems', 0)}..{prop.get('maxItems', 'any')} items")
     return ", ".join(parts)
 
 
@@ -114,7 +118,21 @@ def render_markdown() -> str:
             out.append(
                 "| " + " | ".join(f"`{row[0]}`" if i == 0 else row[i] for i in range(5)) + " |"
             )
+    out.append(VEHICLE_PARAMETERS_INTRO)
+    out += [f"- `{name}`" for name in sorted(vehicle_parameter_names())]
     return "\n".join(out) + "\n"
+
+
+VEHICLE_PARAMETERS_INTRO = """
+## Vehicle parameters (`VehicleParameters.overrides`)
+
+Every parameter of the vehicle model (`profcon_core.vehicle.VehicleParameters`) that
+`overrides` may set, by name; the name carries the unit (`_m`, `_kg`, `_n_per_m`,
+`_n_s_per_m`, `_kg_m2`, `_n`). Values must be > 0, except heights (`_height_m`). A
+parameter that a field of `VehicleParameters` sets too (`wheelbase_m` sets
+`bogie_semi_wheelbase_m`) is refused in `overrides`, as is `carbody_mass_kg` beside
+`axle_load_kn`, which sets it.
+"""
 
 
 if __name__ == "__main__":

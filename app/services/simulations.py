@@ -33,7 +33,7 @@ from app.schemas import (
 from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
 from app.services.new_wheels import new_wheel_metrics
-from app.spec import SimulationSpec, StopRules, field_path
+from app.spec import SimulationSpec, StopRules, field_path, problem_message
 from profcon_core.lifecycle import loop, outputs, runner
 from profcon_core.lifecycle.documents import (
     STATE_FORMAT,
@@ -476,7 +476,7 @@ def create_study(
 def _short(error: BaseException) -> str:
     if isinstance(error, ValidationError):
         first = error.errors()[0]
-        return f"{field_path(first['loc'])}: {first['msg']}"
+        return f"{field_path(first['loc'])}: {problem_message(first)}"
     return str(error)
 
 

@@ -105,20 +105,50 @@ _SPEC_VEHICLE_FIELDS = {
 }
 
 
+_STORED_ID_MESSAGE = (
+    "{field}: a stored {what} is known only to the service, which puts it in the SPEC before it "
+    "runs; give it here in full ({instead})"
+)
+
+
 def vehicle_from_spec(document: Mapping[str, Any]) -> VehicleParameters:
     """Build the vehicle parameters of a SPEC ``vehicle`` (a preset, or a preset with changes)."""
+    if "id" in document:
+        raise SpecError(
+            _STORED_ID_MESSAGE.format(
+                field="vehicle.id", what="vehicle", instead="a preset or its parameters"
+            )
+        )
     if "preset" in document:
         try:
             return vehicle_preset(str(document["preset"]))
         except (KeyError, ValueError) as error:
             raise SpecError(f"vehicle.preset: {error}") from error
-    base = vehicle_preset(str(document.get("base_preset", "etr500-like")))
+    try:
+        base = vehicle_preset(str(document.get("base_preset", "etr500-like")))
+    except (KeyError, ValueError) as error:
+        raise SpecError(f"vehicle.base_preset: {error}") from error
     changes: dict[str, float] = {}
+    given: dict[str, str] = {}  # core parameter -> the SPEC field that sets it
     for key, (core_name, factor) in _SPEC_VEHICLE_FIELDS.items():
         if document.get(key) is not None:
             changes[core_name] = float(document[key]) * factor
+            given[core_name] = f"vehicle.{key}"
+    overrides = document.get("overrides") or {}
+    for name, value in overrides.items():
+        if name in given:
+            raise SpecError(
+                f"vehicle.overrides.{name}: {given[name]} sets this parameter already; give it once"
+            )
+        changes[name] = float(value)
+        given[name] = f"vehicle.overrides.{name}"
     if document.get("axle_load_kn") is not None:
         # the axle load sets the car body mass: 4 Q0 = g (m_body + 2 m_bogie + 4 m_wheelset)
+        if "carbody_mass_kg" in given:
+            raise SpecError(
+                f"vehicle.axle_load_kn: the axle load sets the car body mass, which "
+                f"{given['carbody_mass_kg']} gives too; give one of them"
+            )
         bogie = changes.get("bogie_mass_kg", base.bogie_mass_kg)
         wheelset = changes.get("wheelset_mass_kg", base.wheelset_mass_kg)
         body = 4.0 * float(document["axle_load_kn"]) * 1e3 / STANDARD_GRAVITY_M_PER_S2
@@ -126,7 +156,6 @@ def vehicle_from_spec(document: Mapping[str, Any]) -> VehicleParameters:
         if body <= 0.0:
             raise SpecError("vehicle.axle_load_kn: too small for the bogie and wheelset masses")
         changes["carbody_mass_kg"] = body
-    changes.update({k: float(v) for k, v in (document.get("overrides") or {}).items()})
     try:
         return base.with_changes(**changes)
     except (TypeError, ValueError) as error:
@@ -136,6 +165,12 @@ def vehicle_from_spec(document: Mapping[str, Any]) -> VehicleParameters:
 def mission_from_spec(document: Mapping[str, Any], *, seed: int) -> Mission:
     """Build the weighted mission cases of a SPEC ``mission``."""
     track = document["track"]
+    if "id" in track:
+        raise SpecError(
+            _STORED_ID_MESSAGE.format(
+                field="mission.track.id", what="track", instead="its sections or a built-in track"
+            )
+        )
     both = bool(document.get("both_directions", False))
     level = document.get("irregularities", "none")
     irregularities = None if level == "none" else IrregularitySpec(level=level, seed=seed)
@@ -214,7 +249,10 @@ def wear_law_from_spec(document: Mapping[str, Any]) -> RegimeWearLaw:
                 floor=float(regime.get("floor", 0.0)),
             )
         )
-    return RegimeWearLaw(tuple(regimes), source=str(document.get("name", "")))
+    try:
+        return RegimeWearLaw(tuple(regimes), source=str(document.get("name", "")))
+    except ValueError as error:
+        raise SpecError(f"wear_law.regimes: {error}") from error
 
 
 def _check_wheelset_fits(

@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -73,11 +74,27 @@ def _guess_kind(points: FloatArray, source: str) -> ProfileKind:
 
 
 # ---------------------------------------------------------------------------------- CSV
+def _check_header(names: list[str], where: str) -> None:
+    """Refuse a header row that puts y and z elsewhere than in the first two columns.
+
+    Other names are taken as they are (the first two columns are y and z, any further ones
+    are not read); a header that names y and z (units may follow: ``y_mm``, ``z [mm]``) in
+    other places would have its columns read as the wrong coordinates.
+    """
+    bare = [re.sub(r"[\s_]*(?:\[mm\]|\(mm\)|mm)$", "", name.strip().lower()) for name in names]
+    if "y" in bare and "z" in bare and bare[:2] != ["y", "z"]:
+        raise ProfileError(
+            f"{where}: the first two columns must be y then z (lateral, vertical [mm]); the "
+            f"header names {', '.join(names)}"
+        )
+
+
 def _parse_csv(text: str, source: str) -> tuple[FloatArray, tuple[int, ...], dict[str, str]]:
     rows: list[tuple[float, float]] = []
     lines: list[int] = []
     meta: dict[str, str] = {}
     header_seen = False
+    columns = 2  # y, z; a header row may name more
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line:
@@ -99,7 +116,18 @@ def _parse_csv(text: str, source: str) -> tuple[FloatArray, tuple[int, ...], dic
                 float(fields[0])
             except ValueError:
                 header_seen = True  # one row of column names is allowed
+                _check_header(fields, where)
+                columns = len(fields)
                 continue
+        if len(fields) > columns:
+            # columns beyond y,z are read only as a header names them: an unnamed index
+            # column, or decimal commas (-70,000;9,519), would be taken for the coordinates
+            hint = " (decimal commas? write 9.519, not 9,519)" if ";" in line else ""
+            named = ", as the header names" if header_seen else ""
+            raise ProfileError(
+                f"{where}: expected {columns} columns (y,z{named}), got {len(fields)} in "
+                f"{line!r}{hint}"
+            )
         rows.append((_number(fields[0], where), _number(fields[1], where)))
         lines.append(number)
     if not rows:

@@ -237,8 +237,29 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
         ),
         # S1002's Sd 32.5 mm: the wheelset's own gauge SR = 1360 + 2 x 32.5 = 1425 mm
         ({"profiles": {"gauge_mm": 1420.0}}, "profiles.gauge_mm", "does not fit the track"),
+        ({"vehicle": {"base_preset": "nonexistent"}}, "vehicle.base_preset", "etr500-like"),
+        ({"vehicle": {"id": "veh_1"}}, "vehicle.id", "known only to the service"),
+        (
+            {"vehicle": {"axle_load_kn": 180.0, "carbody_mass_kg": 30000.0}},
+            "vehicle.axle_load_kn",
+            "give one of them",
+        ),
+        (
+            {"vehicle": {"wheelbase_m": 2.7, "overrides": {"bogie_semi_wheelbase_m": 1.5}}},
+            "vehicle.overrides.bogie_semi_wheelbase_m",
+            "give it once",
+        ),
     ],
-    ids=["unknown-builtin", "wheel-as-rail", "axle-load-below-the-masses", "gauge-below-sr"],
+    ids=[
+        "unknown-builtin",
+        "wheel-as-rail",
+        "axle-load-below-the-masses",
+        "gauge-below-sr",
+        "unknown-base-preset",
+        "stored-vehicle-id",
+        "axle-load-and-body-mass",
+        "parameter-given-twice",
+    ],
 )
 def test_what_only_the_core_can_check_is_named_with_its_line_not_a_traceback(
     tmp_path: Path, change: dict[str, Any], field: str, says: str
@@ -308,3 +329,80 @@ def test_a_divergence_keeps_the_outputs_and_says_why(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stop_reason"] == "divergence" and "numerics.step_s" in summary["divergence"]
     assert (out / "history.csv").exists() and (out / "state.json").exists()
+
+
+def _write_spec(tmp_path: Path, raw: bytes) -> Path:
+    path = tmp_path / "spec.json"
+    path.write_bytes(raw)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("raw", "says"),
+    [
+        ('{\n "name": "caf\u00e9"\n}'.encode("latin-1"), ":2: not UTF-8 text"),
+        (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+    ],
+    ids=["latin-1", "deep"],
+)
+def test_a_spec_json_cannot_read_is_named_not_a_traceback(
+    tmp_path: Path, raw: bytes, says: str
+) -> None:
+    path = _write_spec(tmp_path, raw)
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert f"{path}" in result.output and says in result.output
+
+
+@pytest.mark.parametrize(("reference", "says"), [(None, "got null"), (5, "got 5")])
+def test_a_profile_file_must_be_a_path(tmp_path: Path, reference: Any, says: str) -> None:
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["profiles"]["wheel"] = {"file": reference}
+    text = json.dumps(spec, indent=2)
+    path = _write_spec(tmp_path, text.encode())
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    line = line_of_field(text, ["profiles", "wheel", "file"])
+    assert f"{path}:{line}: profiles.wheel.file: must be a path" in result.output
+    assert says in result.output
+
+
+def test_a_missing_profile_file_is_named_with_the_specs_line(tmp_path: Path) -> None:
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["profiles"]["wheel"] = {"file": "nope.csv"}
+    text = json.dumps(spec, indent=2)
+    path = _write_spec(tmp_path, text.encode())
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    line = line_of_field(text, ["profiles", "wheel", "file"])
+    assert f"{path}:{line}: profiles.wheel.file: {tmp_path / 'nope.csv'}" in result.output
+
+
+def test_an_output_folder_that_cannot_be_made_is_named(tmp_path: Path) -> None:
+    taken = tmp_path / "a-file"
+    taken.write_text("")
+    result = runner.invoke(
+        cli, ["simulate", str(REPO / "examples" / "quick.json"), "--out", str(taken)]
+    )
+    assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert f"--out {taken}: cannot make the output folder" in result.output
+
+
+@pytest.mark.parametrize(
+    ("checkpoint", "says"), [("not json", "Expecting value"), ("{}", "no spec")]
+)
+def test_a_checkpoint_that_is_not_one_is_named_on_resume(
+    tmp_path: Path, checkpoint: str, says: str
+) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "state.json").write_text(checkpoint)
+    result = runner.invoke(
+        cli, ["simulate", str(REPO / "examples" / "quick.json"), "--out", str(out), "--resume"]
+    )
+    assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert f"{out / 'state.json'}: not a checkpoint of profcon simulate" in result.output
+    assert says in result.output

@@ -11,7 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from app.spec import SimulationSpec, field_path, parse_spec, version_1_document
+from app.spec import (
+    SimulationSpec,
+    field_path,
+    parse_spec,
+    problem_message,
+    version_1_document,
+)
 from tests.app.conftest import quick_spec
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -172,6 +178,59 @@ def test_valid_sections_round_trip_through_json(speed: float, radius: float, can
             {"mission": {"track": {"id": "trk_1"}, "rail_geometry_sampling": "all"}},
             "mission",
         ),
+        # a tangent has no cant and no transitions: refused, not dropped
+        (
+            {
+                "mission": {
+                    "track": {
+                        "sections": [
+                            {"kind": "tangent", "length_m": 10, "speed_kmh": 10, "cant_mm": 150}
+                        ]
+                    }
+                }
+            },
+            "mission.track.sections.0",
+        ),
+        # the dynamics records every round(output / step) steps
+        ({"mission": {"track": {"id": "trk_1"}}, "numerics": {"output_step_s": 0.001}}, "numerics"),
+        ({"mission": {"track": {"id": "trk_1"}}, "numerics": {"output_step_s": 0.003}}, "numerics"),
+        # the law starts at x = 0 and its regimes go in increasing x
+        (
+            {
+                "mission": {"track": {"id": "trk_1"}},
+                "wear_law": {
+                    "regimes": [
+                        {"name": "a", "lower_n_per_mm2": 50, "slope": 1.0, "intercept": 0.0}
+                    ]
+                },
+            },
+            "wear_law.regimes",
+        ),
+        (
+            {
+                "mission": {"track": {"id": "trk_1"}},
+                "wear_law": {
+                    "regimes": [
+                        {
+                            "name": "a",
+                            "lower_n_per_mm2": 0,
+                            "upper_n_per_mm2": 10,
+                            "slope": 1.0,
+                            "intercept": 0.0,
+                        },
+                        {
+                            "name": "b",
+                            "lower_n_per_mm2": 10,
+                            "upper_n_per_mm2": 5,
+                            "slope": 1.0,
+                            "intercept": 0.0,
+                        },
+                        {"name": "c", "lower_n_per_mm2": 5, "slope": 1.0, "intercept": 0.0},
+                    ]
+                },
+            },
+            "wear_law.regimes",
+        ),
     ],
 )
 def test_absurd_documents_name_the_field(document: dict[str, Any], field: str) -> None:
@@ -240,3 +299,47 @@ def test_the_schema_gives_the_pairs_default_by_version() -> None:
         "1": "independent",
         "2": "mirrored",
     }
+
+
+def test_a_bare_value_for_a_reference_is_named_by_its_field_and_told_the_objects_it_takes() -> None:
+    with pytest.raises(ValidationError) as raised:
+        parse_spec({"vehicle": "etr500-like", "mission": {"track": {"builtin": "direttissima"}}})
+    (problem,) = raised.value.errors()
+    assert field_path(problem["loc"]) == "vehicle"
+    assert '{"preset": "etr500-like"}' in problem_message(problem)
+
+
+def test_a_validator_message_is_given_without_pydantics_prefix() -> None:
+    with pytest.raises(ValidationError) as raised:
+        parse_spec({"mission": {"track": {"id": "t"}}, "numerics": {"output_step_s": 0.003}})
+    (problem,) = raised.value.errors()
+    assert problem_message(problem).startswith("output_step_s (0.003 s) must be a whole multiple")
+
+
+def test_a_tangent_may_say_cant_0_and_a_direction() -> None:
+    section = {
+        "kind": "tangent",
+        "length_m": 10,
+        "speed_kmh": 10,
+        "cant_mm": 0,
+        "direction": "right",
+    }
+    parse_spec({"mission": {"track": {"sections": [section]}}})
+
+
+def test_the_schema_asks_for_as_many_profile_points_as_the_core() -> None:
+    from app.spec import MIN_POINTS
+    from profcon_core.profiles import _model
+
+    assert MIN_POINTS == _model.MIN_POINTS
+
+
+def test_an_unknown_vehicle_parameter_is_told_the_closest_name() -> None:
+    with pytest.raises(ValidationError) as raised:
+        parse_spec(
+            {
+                "vehicle": {"overrides": {"bogie_semi_wheelbase": 1.5}},
+                "mission": {"track": {"builtin": "direttissima"}},
+            }
+        )
+    assert "did you mean 'bogie_semi_wheelbase_m'?" in raised.value.errors()[0]["msg"]

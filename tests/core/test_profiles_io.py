@@ -116,6 +116,11 @@ def test_kind_is_guessed_from_the_shape(tmp_path: Path) -> None:
         ("1,2\n3,nan\n", "finite"),
         ("1\n", "expected two columns"),
         ("", "no data rows"),
+        # columns beyond y,z only as a header names them: an index column, or decimal commas
+        ("0,1.5,2\n1,2.5,3\n", "line 1: expected 2 columns .y,z., got 3"),
+        ("y;z\n-70,000;9,519\n", "line 2: .* got 4 .*decimal commas"),
+        ("n,y,z\n0,1.5,2\n", "line 1: the first two columns must be y then z"),
+        ("z_mm,y_mm\n2,1.5\n", "line 1: the first two columns must be y then z"),
     ],
 )
 def test_csv_errors_name_the_line(tmp_path: Path, text: str, rule: str) -> None:

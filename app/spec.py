@@ -183,6 +183,18 @@ class Profiles(_Strict):
         json_schema_extra={"minimum": GAUGE_MIN_MM, "maximum": GAUGE_MAX_MM},
         description="Track gauge, 14 mm below the rail top [mm].",
     )
+    back_to_back_mm: FiniteFloat | None = Field(
+        default=None,
+        ge=500.0,
+        le=1650.0,
+        exclude_if=lambda value: value is None,
+        description="Back-to-back distance AR of the wheelsets, between the inner faces of "
+        "their wheels; null (default): 1360 mm, standard gauge (EN 15313). The wheelset's own "
+        "gauge AR + 2 Sd must be narrower than the track's, and the vehicle's "
+        "contact_semi_spacing_m (l0, an override; 0.75 m in the presets) within 10 % of half "
+        "the distance of the two tread datums, (AR + 140 mm) / 2: another gauge needs both "
+        "(metre gauge, e.g.: AR about 930 mm, l0 0.535 m) [mm].",
+    )
 
     @field_validator("gauge_mm")
     @classmethod

@@ -32,7 +32,13 @@ from profcon_core.lifecycle.mission import WearMission
 from profcon_core.lifecycle.rig import RollerRigMission, rig_mission_from_spec
 from profcon_core.lifecycle.state import LifecycleState, WheelState
 from profcon_core.lifecycle.update import SmoothingUpdater
-from profcon_core.profiles import Profile, ProfileError, builtin, flange_parameters
+from profcon_core.profiles import (
+    WHEEL_BACK_FACE_Y_MM,
+    Profile,
+    ProfileError,
+    builtin,
+    flange_parameters,
+)
 from profcon_core.provenance import environment
 from profcon_core.track import (
     Mission,
@@ -255,17 +261,31 @@ def wear_law_from_spec(document: Mapping[str, Any]) -> RegimeWearLaw:
         raise SpecError(f"wear_law.regimes: {error}") from error
 
 
+def back_to_back_mm(profiles: Mapping[str, Any]) -> float:
+    """Return the back-to-back AR of a SPEC ``profiles`` (null: 1360 mm, standard gauge). [mm]"""
+    value = profiles.get("back_to_back_mm")
+    return BACK_TO_BACK_MM if value is None else float(value)
+
+
+CONTACT_SPACING_TOLERANCE = 0.1
+"""How far the vehicle's l0 may lie from half the distance of the two wheels' tread datums
+before a SPEC is refused, relative [-]: the dynamics splits each wheelset's load between its
+wheels over 2 l0, while the contact tables put the contacts where the back-to-back puts them."""
+
+
 def _check_wheelset_fits(
     wheel: Profile, profiles: Mapping[str, Any], mission: Mapping[str, Any]
 ) -> None:
     """Refuse a track gauge that the new wheelset does not fit between the rails.
 
     The wheelset's own gauge is SR = AR + 2 Sd (EN 15313: the back-to-back AR,
-    :data:`~profcon_core.geometry.BACK_TO_BACK_MM`, and the new wheels' flange thickness):
-    a track gauge not wider leaves no free play, and the contact geometry has no meaning.
+    ``profiles.back_to_back_mm`` or :data:`~profcon_core.geometry.BACK_TO_BACK_MM`, and the
+    new wheels' flange thickness): a track gauge not wider leaves no free play, and the
+    contact geometry has no meaning.
     """
     sd_mm = float(flange_parameters(wheel).sd_mm)
-    sr_mm = BACK_TO_BACK_MM + 2.0 * sd_mm
+    ar_mm = back_to_back_mm(profiles)
+    sr_mm = ar_mm + 2.0 * sd_mm
     gauges = [("profiles.gauge_mm", profiles.get("gauge_mm", 1435.0))]
     gauges += [
         (f"mission.rail_geometries.{i}.gauge_mm", entry.get("gauge_mm"))
@@ -275,9 +295,27 @@ def _check_wheelset_fits(
         if gauge is not None and float(gauge) <= sr_mm:
             raise SpecError(
                 f"{field}: the wheelset does not fit the track: the gauge {float(gauge):g} mm is "
-                f"not wider than the wheelset's own, SR = back-to-back {BACK_TO_BACK_MM:g} mm + "
+                f"not wider than the wheelset's own, SR = back-to-back {ar_mm:g} mm + "
                 f"2 Sd ({sd_mm:.2f} mm) = {sr_mm:.1f} mm"
             )
+
+
+def _check_contact_spacing(vehicle: VehicleParameters, profiles: Mapping[str, Any]) -> None:
+    """Refuse a vehicle whose contact semi-spacing l0 does not match the wheelset's width.
+
+    The tread datums of the two wheels lie 70 mm outside their back faces
+    (:data:`~profcon_core.profiles.WHEEL_BACK_FACE_Y_MM`), so the nominal contacts are
+    AR + 140 mm apart: 0.75 m for l0 at the standard back-to-back of 1360 mm.
+    """
+    ar_mm = back_to_back_mm(profiles)
+    expected_m = (ar_mm - 2.0 * WHEEL_BACK_FACE_Y_MM) / 2000.0
+    l0 = vehicle.contact_semi_spacing_m
+    if abs(l0 - expected_m) > CONTACT_SPACING_TOLERANCE * expected_m:
+        raise SpecError(
+            f"vehicle.overrides.contact_semi_spacing_m: the vehicle's l0 of {l0:g} m does not "
+            f"fit a wheelset {ar_mm:g} mm back to back, whose tread datums are "
+            f"{2.0 * expected_m:g} m apart: set contact_semi_spacing_m to about {expected_m:g} m"
+        )
 
 
 def _wheel_and_rail(profiles: Mapping[str, Any]) -> tuple[Profile, Profile]:
@@ -301,7 +339,8 @@ def check_spec(spec: Mapping[str, Any]) -> None:
     wheel, _ = _wheel_and_rail(profiles)
     mission = spec.get("mission") or {}
     _check_wheelset_fits(wheel, profiles, mission)
-    vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
+    vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
+    _check_contact_spacing(vehicle, profiles)
     law = spec.get("wear_law") or {}
     if law.get("regimes"):
         wear_law_from_spec(law)
@@ -348,6 +387,7 @@ def _build(spec: Mapping[str, Any]) -> Simulation:
     wheel, rail = _wheel_and_rail(profiles)
     _check_wheelset_fits(wheel, profiles, spec["mission"])
     vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
+    _check_contact_spacing(vehicle, profiles)
     numerics = spec.get("numerics") or {}
     cells = int(numerics.get("fastsim_cells", 20))
     law = spec.get("wear_law") or {}
@@ -356,6 +396,7 @@ def _build(spec: Mapping[str, Any]) -> Simulation:
     common: dict[str, Any] = dict(
         rail=rail,
         gauge_mm=float(profiles.get("gauge_mm", 1435.0)),
+        back_to_back_mm=back_to_back_mm(profiles),
         rail_inclination=float(profiles.get("rail_inclination", 1.0 / 20.0)),
         nominal_rolling_radius_mm=vehicle.nominal_rolling_radius_m * 1000.0,
         wear_law=wear_law_from_spec(law) if law.get("regimes") else R8T_ON_UIC60_900A,

@@ -214,3 +214,51 @@ def test_a_wheelset_beyond_its_contact_table_stops_the_life_with_the_reason() ->
     with pytest.raises(LifecycleDivergence, match=r"beyond its contact table's lateral range"):
         runner.step(state)
     runner.step(runner.initial_state(_spec(profiles={"gauge_mm": 1440.0})))  # within it
+
+
+# A metre-gauge wheelset with the free play of the standard one: EN 15313's SR = AR + 2 Sd,
+# S1002's Sd 32.5 mm, so AR 925 mm on a 1000 mm gauge leaves 10 mm as 1360 mm on 1435 mm
+# does; its tread datums (70 mm outside the back faces) are 1065 mm apart, l0 = 0.5325 m.
+METRE_GAUGE = {"gauge_mm": 1000.0, "back_to_back_mm": 925.0}
+METRE_VEHICLE = {"base_preset": "etr500-like", "overrides": {"contact_semi_spacing_m": 0.5325}}
+
+
+def test_another_gauge_needs_its_back_to_back_and_its_contact_spacing() -> None:
+    # the standard back-to-back does not fit a metre gauge at all
+    with pytest.raises(runner.SpecError, match=r"^profiles\.gauge_mm: .*1360 mm"):
+        runner.check_spec(_spec(profiles={"gauge_mm": 1000.0}))
+    # with its back-to-back, the standard l0 of 0.75 m is refused, naming the value to set
+    with pytest.raises(
+        runner.SpecError, match=r"^vehicle\.overrides\.contact_semi_spacing_m: .*about 0\.5325 m"
+    ):
+        runner.check_spec(_spec(profiles=METRE_GAUGE))
+    runner.check_spec(_spec(profiles=METRE_GAUGE, vehicle=METRE_VEHICLE))
+    # and the standard wheelset keeps working with AR given or left out
+    runner.check_spec(_spec(profiles={"back_to_back_mm": 1360.0}))
+
+
+def test_a_metre_gauge_life_runs_on_the_tables_of_its_own_wheelset() -> None:
+    spec = _spec(profiles=METRE_GAUGE, vehicle=METRE_VEHICLE)
+    assert runner.simulation(spec).mission.back_to_back_mm == 925.0
+    start = runner.initial_state(spec)
+    # Each wheel meets its rail as on standard gauge when the free play is the same: only the
+    # wheelset's roll, (z_left - z_right) / (AR + 140 mm), differs, and within the tread it
+    # is of order 1e-5 rad. So the new wheels' equivalent conicity at 3 mm (EN 15302) is the
+    # standard gauge's to well under 1 %, which it would not be had the tables been built
+    # for 1360 mm (they would not fit the track at all).
+    metre = runner.initial_metrics(start)
+    standard = runner.initial_metrics(runner.initial_state(_spec()))
+    for name, figures in metre.items():
+        assert figures.conicity == pytest.approx(standard[name].conicity, rel=1e-2), name
+    state, records = _advance(start, 1)
+    (record,) = records
+    assert record["mileage_km"] > 0.0 and runner.finished(state) is None
+    for wheel in record["wheels"]:
+        for key in ("sd_mm", "sh_mm", "qr_mm", "conicity", "max_depth_mm"):
+            assert np.isfinite(wheel[key]), (wheel["wheel"], key)
+
+
+def test_the_back_to_back_is_left_out_of_a_dumped_spec_when_it_is_not_given() -> None:
+    # stored jobs and checkpoints of standard-gauge SPECs keep their documents unchanged
+    assert "back_to_back_mm" not in _spec()["profiles"]
+    assert _spec(profiles=METRE_GAUGE)["profiles"]["back_to_back_mm"] == 925.0

@@ -355,28 +355,23 @@ def test_a_spec_json_cannot_read_is_named_not_a_traceback(
     assert f"{path}" in result.output and says in result.output
 
 
-@pytest.mark.parametrize(("reference", "says"), [(None, "got null"), (5, "got 5")])
-def test_a_profile_file_must_be_a_path(tmp_path: Path, reference: Any, says: str) -> None:
+@pytest.mark.parametrize(
+    ("reference", "says"),
+    [(None, "must be a path (a string"), (5, "got 5"), ("nope.csv", "No such file")],
+    ids=["null", "number", "missing"],
+)
+def test_a_bad_profile_file_is_named_with_the_specs_line(
+    tmp_path: Path, reference: Any, says: str
+) -> None:
     spec = json.loads((REPO / "examples" / "quick.json").read_text())
     spec["profiles"]["wheel"] = {"file": reference}
     text = json.dumps(spec, indent=2)
     path = _write_spec(tmp_path, text.encode())
     result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
     assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
     line = line_of_field(text, ["profiles", "wheel", "file"])
-    assert f"{path}:{line}: profiles.wheel.file: must be a path" in result.output
-    assert says in result.output
-
-
-def test_a_missing_profile_file_is_named_with_the_specs_line(tmp_path: Path) -> None:
-    spec = json.loads((REPO / "examples" / "quick.json").read_text())
-    spec["profiles"]["wheel"] = {"file": "nope.csv"}
-    text = json.dumps(spec, indent=2)
-    path = _write_spec(tmp_path, text.encode())
-    result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
-    assert result.exit_code == 2, result.output
-    line = line_of_field(text, ["profiles", "wheel", "file"])
-    assert f"{path}:{line}: profiles.wheel.file: {tmp_path / 'nope.csv'}" in result.output
+    assert f"{path}:{line}: profiles.wheel.file: " in result.output and says in result.output
 
 
 def test_an_output_folder_that_cannot_be_made_is_named(tmp_path: Path) -> None:

@@ -62,6 +62,14 @@ def read_spec(path: Path) -> dict[str, Any]:
         raise SpecFileError(f"{path}: the JSON is nested too deeply to be a SPEC") from error
     if not isinstance(document, dict):
         raise SpecFileError(f"{path}: the SPEC must be a JSON object")
+    repeated = first_repeated_key(text)
+    if repeated is not None:
+        where, position = repeated
+        line = text.count("\n", 0, position) + 1
+        raise SpecFileError(
+            f"{path}: the SPEC is not valid:\n  {path}:{line}: {'.'.join(where)}: the key is "
+            "given twice in one object (JSON would keep the last one silently); give it once"
+        )
     profiles = document.get("profiles")
     if isinstance(profiles, dict):
         for key, kind in (("wheel", "wheel"), ("rail", "rail")):
@@ -133,6 +141,55 @@ def line_of_field(text: str, parts: list[str]) -> int:
             break
         position = found = value
     return text.count("\n", 0, found) + 1
+
+
+def first_repeated_key(text: str) -> tuple[list[str], int] | None:
+    """Return the path and text position of the first key repeated within one object, if any.
+
+    ``text`` is valid JSON. :func:`json.loads` keeps the last of repeated keys without a word,
+    so a SPEC edited by hand could run with a value its author did not mean.
+    """
+    found: list[bool] = []
+
+    def note_repeats(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        if len({key for key, _ in pairs}) < len(pairs):
+            found.append(True)
+        return dict(pairs)
+
+    json.loads(text, object_pairs_hook=note_repeats)
+    if not found:
+        return None
+    return _repeated_in(json.JSONDecoder(), text, _skip_space(text, 0), [])
+
+
+def _repeated_in(
+    decoder: json.JSONDecoder, text: str, start: int, path: list[str]
+) -> tuple[list[str], int] | None:
+    """Find the first repeated key in the value at ``start`` (see :func:`first_repeated_key`)."""
+    if text[start] not in "{[":
+        return None
+    is_object = text[start] == "{"
+    position = _skip_space(text, start + 1)
+    seen: set[str] = set()
+    index = 0
+    while position < len(text) and text[position] not in "}]":
+        part = str(index)
+        if is_object:
+            key_start = position
+            part, position = decoder.raw_decode(text, position)
+            if part in seen:
+                return [*path, part], key_start
+            seen.add(part)
+            position = _skip_space(text, _skip_space(text, position) + 1)  # past the colon
+        inner = _repeated_in(decoder, text, position, [*path, part])
+        if inner is not None:
+            return inner
+        _, position = decoder.raw_decode(text, position)
+        position = _skip_space(text, position)
+        if position < len(text) and text[position] == ",":
+            position = _skip_space(text, position + 1)
+        index += 1
+    return None
 
 
 def _skip_space(text: str, position: int) -> int:

@@ -213,6 +213,11 @@ def _checked_gauge_mm(value: float) -> float:
 
 
 # ---------------------------------------------------------------- vehicle
+MAX_AXLE_LOAD_KN = 400.0
+"""Largest static axle load a SPEC takes [kN]: beyond the 350 kN up to which EN 14363 accepts
+vehicles for the heavy-rail network, so a vehicle above it has a unit slip in its masses."""
+
+
 class VehicleParameters(_Strict):
     """Vehicle parameters; anything not given is taken from ``base_preset`` (labelled estimate)."""
 
@@ -231,7 +236,10 @@ class VehicleParameters(_Strict):
         default=None, gt=0.0, description="Nominal wheel rolling radius [m]."
     )
     axle_load_kn: FiniteFloat | None = Field(
-        default=None, gt=0.0, le=400.0, description="Static axle load [kN]."
+        default=None,
+        gt=0.0,
+        le=MAX_AXLE_LOAD_KN,
+        description="Static axle load; also the bound of the axle load the masses give [kN].",
     )
     carbody_mass_kg: FiniteFloat | None = Field(
         default=None, gt=0.0, description="Car body mass [kg]."

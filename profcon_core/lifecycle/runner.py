@@ -111,6 +111,9 @@ _SPEC_VEHICLE_FIELDS = {
 }
 
 
+MAX_AXLE_LOAD_KN = 400.0
+"""Largest static axle load of a SPEC's vehicle [kN] (``app.spec.MAX_AXLE_LOAD_KN``)."""
+
 _STORED_ID_MESSAGE = (
     "{field}: a stored {what} is known only to the service, which puts it in the SPEC before it "
     "runs; give it here in full ({instead})"
@@ -163,9 +166,17 @@ def vehicle_from_spec(document: Mapping[str, Any]) -> VehicleParameters:
             raise SpecError("vehicle.axle_load_kn: too small for the bogie and wheelset masses")
         changes["carbody_mass_kg"] = body
     try:
-        return base.with_changes(**changes)
+        vehicle = base.with_changes(**changes)
     except (TypeError, ValueError) as error:
         raise SpecError(f"vehicle: {error}") from error
+    axle_load_kn = 2.0 * vehicle.static_wheel_load_n / 1e3
+    if document.get("axle_load_kn") is None and axle_load_kn > MAX_AXLE_LOAD_KN:
+        masses = [f for f in ("carbody_mass_kg", "bogie_mass_kg", "wheelset_mass_kg") if f in given]
+        raise SpecError(
+            f"{given[masses[0]] if masses else 'vehicle'}: the masses give a static axle load of "
+            f"{axle_load_kn:,.0f} kN, above {MAX_AXLE_LOAD_KN:g} kN (grams or tonnes given as kg?)"
+        )
+    return vehicle
 
 
 def mission_from_spec(document: Mapping[str, Any], *, seed: int) -> Mission:

@@ -12,7 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from app.cli import cli
-from app.simulate_cli import line_of_field, read_spec
+from app.simulate_cli import first_repeated_key, line_of_field, read_spec
 from profcon_core.lifecycle import runner as core_runner
 from profcon_core.provenance import environment, environment_id
 
@@ -244,6 +244,8 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
             "vehicle.axle_load_kn",
             "give one of them",
         ),
+        # a unit slip in a mass (grams as kg): 8 wheels carry 2e7 kg, far above 400 kN an axle
+        ({"vehicle": {"bogie_mass_kg": 1.0e7}}, "vehicle.bogie_mass_kg", "static axle load"),
         (
             {"vehicle": {"wheelbase_m": 2.7, "overrides": {"bogie_semi_wheelbase_m": 1.5}}},
             "vehicle.overrides.bogie_semi_wheelbase_m",
@@ -258,6 +260,7 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
         "unknown-base-preset",
         "stored-vehicle-id",
         "axle-load-and-body-mass",
+        "mass-in-grams",
         "parameter-given-twice",
     ],
 )
@@ -401,3 +404,36 @@ def test_a_checkpoint_that_is_not_one_is_named_on_resume(
     assert result.exception is None or isinstance(result.exception, SystemExit)
     assert f"{out / 'state.json'}: not a checkpoint of profcon simulate" in result.output
     assert says in result.output
+
+
+@pytest.mark.parametrize(
+    ("text", "where", "line"),
+    [
+        ('{"a": 1,\n "a": 2}', ["a"], 2),
+        ('{"a": {"b": [1, {"c": 1,\n  "d": 2,\n  "c": 3}]}}', ["a", "b", "1", "c"], 3),
+        ('{"x": "\\"a\\": 1, \\"a\\": 2", "a": 1}', None, 0),  # inside a string: no key
+        ('{"a": {"k": 1}, "b": {"k": 2}}', None, 0),  # one key in two objects is fine
+    ],
+)
+def test_the_first_repeated_key_of_a_document(
+    text: str, where: list[str] | None, line: int
+) -> None:
+    found = first_repeated_key(text)
+    if where is None:
+        assert found is None
+    else:
+        assert found is not None and found[0] == where
+        assert text.count("\n", 0, found[1]) + 1 == line
+
+
+def test_a_key_given_twice_is_refused_with_its_line(tmp_path: Path) -> None:
+    text = (
+        (REPO / "examples" / "quick.json")
+        .read_text()
+        .replace('"seed": 1', '"seed": 1,\n  "seed": 2')
+    )
+    path = _write_spec(tmp_path, text.encode())
+    result = runner.invoke(cli, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    line = text.splitlines().index('  "seed": 2') + 1
+    assert f"{path}:{line}: seed: the key is given twice" in result.output

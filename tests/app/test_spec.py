@@ -343,3 +343,10 @@ def test_an_unknown_vehicle_parameter_is_told_the_closest_name() -> None:
             }
         )
     assert "did you mean 'bogie_semi_wheelbase_m'?" in raised.value.errors()[0]["msg"]
+
+
+def test_the_schema_and_the_core_bound_the_axle_load_alike() -> None:
+    from app.spec import MAX_AXLE_LOAD_KN
+    from profcon_core.lifecycle import runner
+
+    assert MAX_AXLE_LOAD_KN == runner.MAX_AXLE_LOAD_KN

@@ -64,10 +64,10 @@ def read_spec(path: Path) -> dict[str, Any]:
         raise SpecFileError(f"{path}: the SPEC must be a JSON object")
     repeated = first_repeated_key(text)
     if repeated is not None:
-        where, position = repeated
+        key_path, position = repeated
         line = text.count("\n", 0, position) + 1
         raise SpecFileError(
-            f"{path}: the SPEC is not valid:\n  {path}:{line}: {'.'.join(where)}: the key is "
+            f"{path}: the SPEC is not valid:\n  {path}:{line}: {'.'.join(key_path)}: the key is "
             "given twice in one object (JSON would keep the last one silently); give it once"
         )
     profiles = document.get("profiles")

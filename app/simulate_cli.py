@@ -184,12 +184,18 @@ def _repeated_in(
         inner = _repeated_in(decoder, text, position, [*path, part])
         if inner is not None:
             return inner
-        _, position = decoder.raw_decode(text, position)
-        position = _skip_space(text, position)
-        if position < len(text) and text[position] == ",":
-            position = _skip_space(text, position + 1)
+        position = _past_value(decoder, text, position)
         index += 1
     return None
+
+
+def _past_value(decoder: json.JSONDecoder, text: str, position: int) -> int:
+    """Where the next member starts after the value at ``position`` (past its comma)."""
+    _, position = decoder.raw_decode(text, position)
+    position = _skip_space(text, position)
+    if position < len(text) and text[position] == ",":
+        position = _skip_space(text, position + 1)
+    return position
 
 
 def _skip_space(text: str, position: int) -> int:
@@ -211,10 +217,7 @@ def _member(decoder: json.JSONDecoder, text: str, start: int, part: str) -> int 
                 found = position  # the last of repeated keys wins, as in json.loads
         elif str(index) == part:
             return position
-        _, position = decoder.raw_decode(text, position)
-        position = _skip_space(text, position)
-        if position < len(text) and text[position] == ",":
-            position = _skip_space(text, position + 1)
+        position = _past_value(decoder, text, position)
         index += 1
     return found
 

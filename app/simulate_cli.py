@@ -52,8 +52,9 @@ def read_spec(path: Path) -> dict[str, Any]:
             f"{path}:{line}: not UTF-8 text (byte {error.object[error.start]:#04x}); JSON is "
             "UTF-8: save the SPEC as UTF-8"
         ) from error
+    repeats: list[bool] = []  # whether an object of the document repeats a key
     try:
-        document = json.loads(text)
+        document = json.loads(text, object_pairs_hook=lambda pairs: _noting_repeats(pairs, repeats))
     except json.JSONDecodeError as error:
         raise SpecFileError(
             f"{path}:{error.lineno}:{error.colno}: not valid JSON ({error.msg})"
@@ -62,7 +63,7 @@ def read_spec(path: Path) -> dict[str, Any]:
         raise SpecFileError(f"{path}: the JSON is nested too deeply to be a SPEC") from error
     if not isinstance(document, dict):
         raise SpecFileError(f"{path}: the SPEC must be a JSON object")
-    repeated = first_repeated_key(text)
+    repeated = first_repeated_key(text) if repeats else None
     if repeated is not None:
         key_path, position = repeated
         line = text.count("\n", 0, position) + 1
@@ -143,22 +144,19 @@ def line_of_field(text: str, parts: list[str]) -> int:
     return text.count("\n", 0, found) + 1
 
 
+def _noting_repeats(pairs: list[tuple[str, Any]], repeats: list[bool]) -> dict[str, Any]:
+    """``object_pairs_hook`` of :func:`json.loads` that notes an object repeating a key."""
+    if len({key for key, _ in pairs}) < len(pairs):
+        repeats.append(True)
+    return dict(pairs)
+
+
 def first_repeated_key(text: str) -> tuple[list[str], int] | None:
     """Return the path and text position of the first key repeated within one object, if any.
 
     ``text`` is valid JSON. :func:`json.loads` keeps the last of repeated keys without a word,
     so a SPEC edited by hand could run with a value its author did not mean.
     """
-    found: list[bool] = []
-
-    def note_repeats(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-        if len({key for key, _ in pairs}) < len(pairs):
-            found.append(True)
-        return dict(pairs)
-
-    json.loads(text, object_pairs_hook=note_repeats)
-    if not found:
-        return None
     return _repeated_in(json.JSONDecoder(), text, _skip_space(text, 0), [])
 
 

@@ -329,11 +329,20 @@ def _check_contact_spacing(vehicle: VehicleParameters, profiles: Mapping[str, An
         )
 
 
-def _wheel_and_rail(profiles: Mapping[str, Any]) -> tuple[Profile, Profile]:
-    """Return the SPEC's new wheel and rail profiles (S1002 and UIC60 when it gives none)."""
+def _wheelset_and_vehicle(spec: Mapping[str, Any]) -> tuple[Profile, Profile, VehicleParameters]:
+    """Return the SPEC's new wheel and rail profiles and its vehicle, checked to fit together.
+
+    The profiles default to S1002 and UIC60, the vehicle to etr500-like; the wheelset must fit
+    the track gauges (:func:`_check_wheelset_fits`) and the vehicle's l0 its back-to-back
+    (:func:`_check_contact_spacing`).
+    """
+    profiles = spec.get("profiles") or {}
     wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
     rail = _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
-    return wheel, rail
+    _check_wheelset_fits(wheel, profiles, spec.get("mission") or {})
+    vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
+    _check_contact_spacing(vehicle, profiles)
+    return wheel, rail, vehicle
 
 
 def check_spec(spec: Mapping[str, Any]) -> None:
@@ -346,12 +355,8 @@ def check_spec(spec: Mapping[str, Any]) -> None:
     the contact tables or any kernel, so that the service can refuse a request at once (422)
     and ``profcon simulate`` before it starts.
     """
-    profiles = spec.get("profiles") or {}
-    wheel, _ = _wheel_and_rail(profiles)
+    _wheelset_and_vehicle(spec)
     mission = spec.get("mission") or {}
-    _check_wheelset_fits(wheel, profiles, mission)
-    vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
-    _check_contact_spacing(vehicle, profiles)
     law = spec.get("wear_law") or {}
     if law.get("regimes"):
         wear_law_from_spec(law)
@@ -395,10 +400,7 @@ class Simulation:
 
 def _build(spec: Mapping[str, Any]) -> Simulation:
     profiles = spec.get("profiles") or {}
-    wheel, rail = _wheel_and_rail(profiles)
-    _check_wheelset_fits(wheel, profiles, spec["mission"])
-    vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
-    _check_contact_spacing(vehicle, profiles)
+    wheel, rail, vehicle = _wheelset_and_vehicle(spec)
     numerics = spec.get("numerics") or {}
     cells = int(numerics.get("fastsim_cells", 20))
     law = spec.get("wear_law") or {}

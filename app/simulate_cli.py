@@ -22,6 +22,7 @@ from typing import Any
 import typer
 from pydantic import ValidationError
 
+from app.json_text import RepeatedKeyError, line_of_field, loads_strict
 from app.spec import field_path, parse_spec, problem_message, version_1_document
 
 
@@ -52,25 +53,22 @@ def read_spec(path: Path) -> dict[str, Any]:
             f"{path}:{line}: not UTF-8 text (byte {error.object[error.start]:#04x}); JSON is "
             "UTF-8: save the SPEC as UTF-8"
         ) from error
-    repeats: list[bool] = []  # whether an object of the document repeats a key
     try:
-        document = json.loads(text, object_pairs_hook=lambda pairs: _noting_repeats(pairs, repeats))
+        document = loads_strict(text)
     except json.JSONDecodeError as error:
         raise SpecFileError(
             f"{path}:{error.lineno}:{error.colno}: not valid JSON ({error.msg})"
         ) from error
     except RecursionError as error:
         raise SpecFileError(f"{path}: the JSON is nested too deeply to be a SPEC") from error
+    except RepeatedKeyError as error:
+        line = text.count("\n", 0, error.position) + 1
+        raise SpecFileError(
+            f"{path}: the SPEC is not valid:\n  {path}:{line}: {error} (JSON would keep the "
+            "last one silently); give it once"
+        ) from error
     if not isinstance(document, dict):
         raise SpecFileError(f"{path}: the SPEC must be a JSON object")
-    repeated = first_repeated_key(text) if repeats else None
-    if repeated is not None:
-        key_path, position = repeated
-        line = text.count("\n", 0, position) + 1
-        raise SpecFileError(
-            f"{path}: the SPEC is not valid:\n  {path}:{line}: {'.'.join(key_path)}: the key is "
-            "given twice in one object (JSON would keep the last one silently); give it once"
-        )
     profiles = document.get("profiles")
     if isinstance(profiles, dict):
         for key, kind in (("wheel", "wheel"), ("rail", "rail")):
@@ -122,102 +120,6 @@ def _in_checkpoint_version(spec: dict[str, Any], stored: dict[str, Any]) -> dict
     if stored.get("spec_version", 1) != 1 or spec.get("spec_version") != 2:
         return spec
     return parse_spec(version_1_document(spec)).model_dump(mode="json")
-
-
-def line_of_field(text: str, parts: list[str]) -> int:
-    """Line (from 1) of a JSON document's field, by its path of keys and list indices.
-
-    A field the document lacks (a required one left out) gives the line of the nearest object
-    that has the path so far: where it belongs. A repeated key is the last one, as
-    :func:`json.loads` reads it.
-    """
-    decoder = json.JSONDecoder()
-    position = _skip_space(text, 0)
-    found = position
-    for part in parts:
-        if position >= len(text) or text[position] not in "{[":
-            break
-        value = _member(decoder, text, position, part)
-        if value is None:
-            break
-        position = found = value
-    return text.count("\n", 0, found) + 1
-
-
-def _noting_repeats(pairs: list[tuple[str, Any]], repeats: list[bool]) -> dict[str, Any]:
-    """``object_pairs_hook`` of :func:`json.loads` that notes an object repeating a key."""
-    if len({key for key, _ in pairs}) < len(pairs):
-        repeats.append(True)
-    return dict(pairs)
-
-
-def first_repeated_key(text: str) -> tuple[list[str], int] | None:
-    """Return the path and text position of the first key repeated within one object, if any.
-
-    ``text`` is valid JSON. :func:`json.loads` keeps the last of repeated keys without a word,
-    so a SPEC edited by hand could run with a value its author did not mean.
-    """
-    return _repeated_in(json.JSONDecoder(), text, _skip_space(text, 0), [])
-
-
-def _repeated_in(
-    decoder: json.JSONDecoder, text: str, start: int, path: list[str]
-) -> tuple[list[str], int] | None:
-    """Find the first repeated key in the value at ``start`` (see :func:`first_repeated_key`)."""
-    if text[start] not in "{[":
-        return None
-    is_object = text[start] == "{"
-    position = _skip_space(text, start + 1)
-    seen: set[str] = set()
-    index = 0
-    while position < len(text) and text[position] not in "}]":
-        part = str(index)
-        if is_object:
-            key_start = position
-            part, position = decoder.raw_decode(text, position)
-            if part in seen:
-                return [*path, part], key_start
-            seen.add(part)
-            position = _skip_space(text, _skip_space(text, position) + 1)  # past the colon
-        inner = _repeated_in(decoder, text, position, [*path, part])
-        if inner is not None:
-            return inner
-        position = _past_value(decoder, text, position)
-        index += 1
-    return None
-
-
-def _past_value(decoder: json.JSONDecoder, text: str, position: int) -> int:
-    """Where the next member starts after the value at ``position`` (past its comma)."""
-    _, position = decoder.raw_decode(text, position)
-    position = _skip_space(text, position)
-    if position < len(text) and text[position] == ",":
-        position = _skip_space(text, position + 1)
-    return position
-
-
-def _skip_space(text: str, position: int) -> int:
-    while position < len(text) and text[position] in " \t\r\n":
-        position += 1
-    return position
-
-
-def _member(decoder: json.JSONDecoder, text: str, start: int, part: str) -> int | None:
-    """Where the value of key (object) or index (array) ``part`` starts, or None."""
-    is_object = text[start] == "{"
-    position = _skip_space(text, start + 1)
-    index, found = 0, None
-    while position < len(text) and text[position] not in "}]":
-        if is_object:
-            key, position = decoder.raw_decode(text, position)
-            position = _skip_space(text, _skip_space(text, position) + 1)  # past the colon
-            if key == part:
-                found = position  # the last of repeated keys wins, as in json.loads
-        elif str(index) == part:
-            return position
-        position = _past_value(decoder, text, position)
-        index += 1
-    return found
 
 
 def _profile_points(path: Path, kind: str) -> dict[str, Any]:

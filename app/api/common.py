@@ -1,17 +1,24 @@
-"""Helpers shared by the routes: documented problem responses, ETags, idempotent POSTs."""
+"""Helpers shared by the routes: problem responses, ETags, idempotent POSTs, strict JSON.
+
+The route class :class:`StrictJSONRoute` refuses a JSON body that gives a key twice.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
+from email.message import Message
 from typing import Any
 
 from fastapi import Request, Response
 from fastapi.responses import JSONResponse
+from fastapi.routing import APIRoute
 from pydantic import BaseModel
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.errors import PROBLEM_MEDIA_TYPE
+from app.json_text import RepeatedKeyError, loads_strict
+from app.problems import validation
 from app.schemas import Problem
 from app.services.common import content_hash, remember_response, stored_response
 
@@ -47,6 +54,52 @@ def problems(*codes: int) -> dict[int | str, dict[str, Any]]:
 
 STANDARD = (400, 401, 413, 422, 503)
 """Problems any authenticated route can answer (503: the database is unreachable)."""
+
+
+class StrictJSONRoute(APIRoute):
+    """A route that answers 422, naming the field, when its JSON body gives a key twice.
+
+    FastAPI parses a body with :func:`json.loads`, which keeps the last of a repeated key
+    without a word: a request could run with a value its author did not mean. ``profcon
+    simulate`` refuses such a SPEC file (:func:`app.json_text.loads_strict`); so does the
+    service. A body that is not JSON at all is left to FastAPI's own answer.
+    """
+
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        """Return FastAPI's handler behind the repeated-key check."""
+        handler = super().get_route_handler()
+
+        async def strict(request: Request) -> Response:
+            if _json_body(request):
+                body = await request.body()  # kept on the request: FastAPI reads it again
+                try:
+                    loads_strict(body)
+                except RepeatedKeyError as error:
+                    raise validation(
+                        ".".join(error.path),
+                        "the key is given twice in one object (JSON would keep the last one "
+                        "silently); give it once",
+                    ) from error
+                except (ValueError, RecursionError):
+                    pass  # not JSON (JSONDecodeError, UnicodeDecodeError): FastAPI answers
+            return await handler(request)
+
+        return strict
+
+
+def _json_body(request: Request) -> bool:
+    """Whether FastAPI would parse the request's body as JSON (as its own test of the type)."""
+    if request.method not in ("POST", "PUT", "PATCH"):
+        return False
+    content_type = request.headers.get("content-type")
+    if not content_type:
+        return True
+    message = Message()
+    message["content-type"] = content_type
+    subtype = message.get_content_subtype()
+    return message.get_content_maintype() == "application" and (
+        subtype == "json" or subtype.endswith("+json")
+    )
 
 
 def not_modified(request: Request, etag: str) -> bool:

@@ -12,7 +12,8 @@ import pytest
 from typer.testing import CliRunner
 
 from app.cli import cli
-from app.simulate_cli import first_repeated_key, line_of_field, read_spec
+from app.json_text import first_repeated_key, line_of_field
+from app.simulate_cli import read_spec
 from profcon_core.lifecycle import runner as core_runner
 from profcon_core.provenance import environment, environment_id
 

@@ -6,7 +6,13 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, File, Form, Header, Query, Request, Response, UploadFile
 
-from app.api.common import STANDARD, idempotent_create, json_with_etag, problems
+from app.api.common import (
+    STANDARD,
+    StrictJSONRoute,
+    idempotent_create,
+    json_with_etag,
+    problems,
+)
 from app.api.deps import OwnerDep, SessionDep
 from app.problems import validation
 from app.schemas import (
@@ -20,7 +26,7 @@ from app.schemas import (
 )
 from app.services import library
 
-router = APIRouter(prefix="/api/v1")
+router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
 PageSize = Annotated[int | None, Query(ge=1, le=10000, description="Items per page (max 1000).")]
 PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]

@@ -9,7 +9,13 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from app.api.common import STANDARD, idempotent_create, json_with_etag, problems
+from app.api.common import (
+    STANDARD,
+    StrictJSONRoute,
+    idempotent_create,
+    json_with_etag,
+    problems,
+)
 from app.api.deps import DispatcherDep, OwnerDep, SessionDep, SettingsDep
 from app.problems import validation
 from app.schemas import (
@@ -27,7 +33,7 @@ from app.services import simulations
 from app.services.common import etag_of
 from app.spec import SimulationSpec
 
-router = APIRouter(prefix="/api/v1")
+router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
 PageSize = Annotated[int | None, Query(ge=1, le=10000, description="Items per page (max 1000).")]
 PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]

@@ -248,7 +248,13 @@ def extend(
             f"simulation {simulation_id!r} is {ended}: only a job that stopped on a stop rule "
             f"({', '.join(loop.LIMIT_STOPS)}) can be extended"
         )
-    current = SimulationSpec.model_validate(row.spec).stop.model_dump(mode="json")
+    try:
+        current = SimulationSpec.model_validate(row.spec).stop.model_dump(mode="json")
+    except ValidationError as error:  # stored before a rule this version added
+        raise conflict(
+            f"simulation {simulation_id!r} was submitted with a SPEC this version no longer "
+            f"accepts ({_short(error)}); submit a corrected SPEC with the new stop rules"
+        ) from error
     # the fields given replace the job's; the others keep the job's values, not the defaults
     new_stop = {**current, **stop.model_dump(mode="json", include=stop.model_fields_set)}
     for name in stop.model_fields_set:  # an optional rule given as null is switched off (the
@@ -265,7 +271,13 @@ def extend(
             "again with the new stop rules"
         )
     _check_quota(session, owner_id, 1, max_active)
-    spec = SimulationSpec.model_validate({**row.spec, "stop": new_stop}).model_dump(mode="json")
+    try:
+        extended_spec = SimulationSpec.model_validate({**row.spec, "stop": new_stop})
+    except ValidationError as error:  # the new rules with the job's (a rule across fields)
+        first = error.errors()[0]
+        field = field_path(first["loc"]) if first["loc"] else "stop"
+        raise validation(field, problem_message(first)) from error
+    spec = extended_spec.model_dump(mode="json")
     extended = session.execute(
         update(Simulation)
         .where(Simulation.id == simulation_id, Simulation.status == "succeeded")

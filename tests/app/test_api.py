@@ -154,6 +154,33 @@ def test_nan_and_infinity_are_422_not_500(api: Api) -> None:
     assert math.isnan(float("nan"))
 
 
+def test_a_key_given_twice_is_422_naming_it(api: Api) -> None:
+    # json.loads keeps the last of a repeated key silently (the CLI refuses it too); the
+    # service names the key, at any depth, and on every route that takes a JSON body
+    text = json.dumps(quick_spec(seed=1))
+    twice = text.replace('"seed": 1', '"seed": 1, "seed": 2')
+    nested = text.replace('"speed_kmh": ', '"speed_kmh": 5, "speed_kmh": ', 1)
+    json_headers = {**api.headers(), "Content-Type": "application/json"}
+    for body, field in ((twice, "seed"), (nested, "mission.track.sections.0.speed_kmh")):
+        response = api.client.post("/api/v1/simulations", content=body, headers=json_headers)
+        problem = _problem(response, 422)
+        assert problem["errors"][0]["field"] == field
+        assert "given twice" in problem["errors"][0]["message"]
+    track = '{"name": "t", "name": "u", "sections": ' + json.dumps(QUICK_TRACK) + "}"
+    response = api.client.post("/api/v1/tracks", content=track, headers=json_headers)
+    assert _problem(response, 422)["errors"][0]["field"] == "name"
+    # the same key in two objects is fine, and nothing was stored by the refusals
+    assert (
+        api.client.post("/api/v1/simulations", content=text, headers=json_headers).status_code
+        == 202
+    )
+    listed = api.client.get("/api/v1/simulations", headers=api.headers()).json()
+    assert len(listed["items"]) == 1
+    # a body that is not JSON keeps FastAPI's own answer
+    broken = api.client.post("/api/v1/simulations", content='{"seed": 1,', headers=json_headers)
+    _problem(broken, 422)
+
+
 def test_oversize_body_is_413(api: Api) -> None:
     big = b"x" * (9 * 1024 * 1024)
     response = api.client.post(
@@ -339,6 +366,48 @@ def test_extend_continues_a_finished_job_under_new_stop_rules(api: Api) -> None:
     # the alias without the colon answers alike (the job is queued again now: 409)
     alias = f"/api/v1/simulations/{job['id']}/extend"
     _problem(api.client.post(alias, json=more, headers=api.headers()), 409)
+
+
+def _finish(api: Api, job_id: str) -> None:
+    """Leave the job as the worker leaves one that reached its iteration cap."""
+    engine = make_engine(api.url)
+    with make_session_factory(engine).begin() as session:
+        session.execute(
+            update(Simulation)
+            .where(Simulation.id == job_id)
+            .values(status="succeeded", finish_reason="max_iterations", iteration=4)
+        )
+    engine.dispose()
+
+
+def test_extend_refuses_rules_the_job_cannot_take_and_a_spec_no_longer_valid(
+    api: Api,
+) -> None:
+    # both answered 500 before: the merged SPEC's cross-field rule, and a stored SPEC that a
+    # rule added since (output step a whole multiple of the step) refuses
+    spec = quick_spec()
+    spec["update"] = {"average_symmetric_wheels": True}
+    job = api.client.post("/api/v1/simulations", json=spec, headers=api.headers()).json()
+    _finish(api, job["id"])
+    url = f"/api/v1/simulations/{job['id']}:extend"
+    more = {"stop": {"diameter_difference_max_mm": 1.0}}
+    body = _problem(api.client.post(url, json=more, headers=api.headers()), 422)
+    assert body["errors"][0]["field"] == "stop"
+    assert "average_symmetric_wheels" in body["errors"][0]["message"]
+    engine = make_engine(api.url)
+    with make_session_factory(engine).begin() as session:
+        row = session.get(Simulation, job["id"])
+        assert row is not None
+        stored = json.loads(json.dumps(row.spec))
+        stored["numerics"] = {**stored.get("numerics", {}), "step_s": 0.002, "output_step_s": 0.003}
+        row.spec = stored
+    engine.dispose()
+    body = _problem(
+        api.client.post(url, json={"stop": {"max_iterations": 8}}, headers=api.headers()), 409
+    )
+    assert "no longer accepts" in body["detail"] and "numerics" in body["detail"]
+    monitor = api.client.get(f"/api/v1/simulations/{job['id']}", headers=api.headers()).json()
+    assert monitor["status"] == "succeeded"  # left as it was
 
 
 def test_maintenance_needs_an_iteration_and_checks_its_query(api: Api) -> None:

@@ -11,6 +11,7 @@ time that life would take at the measured rate, beside the 60 s target (issue 6)
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -75,9 +76,11 @@ def _updates(state: dict[str, Any], threads: int) -> tuple[float, list[float]]:
 
 def _run(inputs: dict[str, Any]) -> Measurement:
     # the target is one core: the metric is one thread; two threads (the cases in parallel,
-    # same results) are measured too
+    # same results) are measured too when the process may run on two cores (pinned to one,
+    # the two threads share it and the figure means nothing)
     seconds, mileage = _updates(inputs["state"], threads=1)
-    threaded, _ = _updates(inputs["state"], threads=2)
+    cores = len(os.sched_getaffinity(0))
+    threaded = _updates(inputs["state"], threads=2)[0] if cores >= 2 else None
     km_per_update = mileage[-1] / len(mileage)
     return Measurement(
         seconds,
@@ -87,6 +90,7 @@ def _run(inputs: dict[str, Any]) -> Measurement:
             "mean_km_per_update": km_per_update,
             "wall_s_per_1000_km": 1000.0 * seconds / km_per_update,
             "wall_s_per_update_two_threads": threaded,
+            "cores_available": cores,
             "whole_lives_of_the_validation_report": whole_lives(seconds),
             "note": "the first UPDATES updates of a new wheel; the full life is not run",
         },

@@ -442,8 +442,14 @@ class TrackBuiltin(_Strict):
 
     builtin: Literal["direttissima"] = Field(
         description="'direttissima': the Rome-Florence wear track of Braghin et al. 2006, "
-        "Table 3 (five curves with their occurrence and non-compensated acceleration)."
+        "Table 3 (five curves with their occurrence and non-compensated acceleration). "
+        "Any case, as the built-in profiles' names."
     )
+
+    @field_validator("builtin", mode="before")
+    @classmethod
+    def _name_in_any_case(cls, value: Any) -> Any:
+        return value.lower() if isinstance(value, str) else value
     tangent_m: FiniteFloat = Field(
         default=100.0,
         ge=0.0,
@@ -861,7 +867,11 @@ class WearLaw(_Strict):
         default_factory=_r8t_regimes,
         min_length=1,
         max_length=10,
-        description="Regimes in increasing x, contiguous; default Braghin et al. 2006 Table 2.",
+        description="Regimes in increasing x, contiguous; default Braghin et al. 2006 Table 2. "
+        "The outputs report removed mass in three columns (mild, intermediate, severe, as the "
+        "paper's Fig. 13): a law of other than three regimes puts its first in mild, its last "
+        "in severe and any between in intermediate (one regime: all in mild); the regime "
+        "names are labels only.",
     )
     wheel_density_kg_per_m3: FiniteFloat = Field(
         default=7800.0, gt=1000.0, le=20000.0, description="Wheel steel density [kg/m³]."

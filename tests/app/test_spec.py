@@ -350,3 +350,12 @@ def test_the_schema_and_the_core_bound_the_axle_load_alike() -> None:
     from profcon_core.lifecycle import runner
 
     assert MAX_AXLE_LOAD_KN == runner.MAX_AXLE_LOAD_KN
+
+
+def test_the_built_in_track_is_named_in_any_case() -> None:
+    # as the built-in profiles ("S1002" or "s1002"); an unknown name is still refused
+    spec = parse_spec({"mission": {"track": {"builtin": "Direttissima"}}})
+    assert spec.model_dump(mode="json")["mission"]["track"]["builtin"] == "direttissima"
+    with pytest.raises(ValidationError) as raised:
+        parse_spec({"mission": {"track": {"builtin": "Roma-Firenze"}}})
+    assert "direttissima" in raised.value.errors()[0]["msg"]

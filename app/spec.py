@@ -450,6 +450,7 @@ class TrackBuiltin(_Strict):
     @classmethod
     def _name_in_any_case(cls, value: Any) -> Any:
         return value.lower() if isinstance(value, str) else value
+
     tangent_m: FiniteFloat = Field(
         default=100.0,
         ge=0.0,

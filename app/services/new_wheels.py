@@ -22,15 +22,17 @@ def _wheel_of(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def _points_of(wheel: dict[str, Any]) -> np.ndarray:
-    from profcon_core.profiles import builtin
+    from profcon_core.lifecycle import runner
 
-    if "points" in wheel:
-        return np.asarray(wheel["points"], dtype=np.float64)
-    return np.asarray(builtin(str(wheel["builtin"]).lower()).points_mm)
+    return runner.new_wheel_points_mm({"profiles": {"wheel": wheel}})
 
 
 def nominal_points(spec: dict[str, Any]) -> np.ndarray:
-    """Return the SPEC's new wheel profile, (n, 2) points (y, z). [mm]"""
+    """Return the new profile the SPEC's run starts from, (n, 2) points (y, z) [mm].
+
+    The run's own points (:func:`profcon_core.lifecycle.runner.new_wheel_points_mm`), which
+    its snapshots keep where the wheel did not wear.
+    """
     return _points_of(_wheel_of(spec))
 
 

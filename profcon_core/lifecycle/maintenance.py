@@ -14,6 +14,11 @@ Assumptions (stated, not hidden)
   position ``y``). No extra cutting allowance is added unless asked (``allowance_mm``).
 - After each re-profiling the wheel wears as it did the first time (same mission, same
   vehicle): the effect of the smaller radius on the dynamics is neglected.
+- The scrap diameter is the smallest in service, measured at the tread datum: the last
+  interval must end above it, so a re-profiling is counted only when the wheel it leaves can
+  still run a whole interval (its tread wear included) before reaching scrap.
+- The two wheels of a wheelset are turned together to one diameter: given both worn
+  profiles of a snapshot, the lathe cuts the larger of their depths.
 """
 
 from __future__ import annotations
@@ -195,6 +200,18 @@ def turning_depth_mm(nominal_points_mm: FloatArray, worn_points_mm: FloatArray) 
     return max(0.0, float(gap.max()))
 
 
+def tread_wear_mm(nominal_points_mm: FloatArray, worn_points_mm: FloatArray) -> float:
+    """Radial wear at the tread datum (``y = 0``, the taping line), ``z_new - z_worn``. [mm]
+
+    The wheel's diameter is measured there (EN 15313); the result is >= 0 for a worn wheel.
+    """
+    y_new, z_new = _as_function_of_y(nominal_points_mm, "nominal_points_mm")
+    y_worn, z_worn = _as_function_of_y(worn_points_mm, "worn_points_mm")
+    if not (y_new[0] <= 0.0 <= y_new[-1] and y_worn[0] <= 0.0 <= y_worn[-1]):
+        raise ValueError("the profiles must span the tread datum (y = 0)")
+    return float(np.interp(0.0, y_new, z_new) - np.interp(0.0, y_worn, z_worn))
+
+
 @dataclass(frozen=True)
 class ReprofilingOption:
     """The outcome of re-profiling every ``interval_km``.
@@ -207,10 +224,16 @@ class ReprofilingOption:
         Radial layer removed at each re-profiling (wear plus the cut). [mm]
     diameter_loss_mm : float
         Diameter lost per cycle, twice the turning depth. [mm]
+    tread_wear_mm : float
+        Radial wear at the tread datum over one interval, w (of the more worn wheel when the
+        wheels of a wheelset are turned together). [mm]
     reprofilings : int
-        Re-profilings the wheel allows before it reaches the scrap diameter.
+        Re-profilings the wheel allows before it reaches the scrap diameter: the largest k
+        with ``new - 2 k depth - 2 w >= scrap`` (diameters), w the tread wear of an interval.
     life_km : float
-        Total life of the wheel: ``(reprofilings + 1) * interval_km``. [km]
+        Total life of the wheel: ``(reprofilings + 1) * interval_km`` (when one interval's
+        tread wear alone exceeds the usable radius, the part of the first interval it runs).
+        [km]
     cost_per_km : float or None
         ``(reprofilings * cost_reprofiling + cost_wheelset) / life_km`` when costs are given.
     """
@@ -218,13 +241,27 @@ class ReprofilingOption:
     interval_km: float
     turning_depth_mm: float
     diameter_loss_mm: float
+    tread_wear_mm: float
     reprofilings: int
     life_km: float
     cost_per_km: float | None
 
 
+Worn = FloatArray | Sequence[FloatArray]
+"""A snapshot's worn profile, (n, 2) points [mm], or the profiles of wheels turned together."""
+
+
+def _turned_together(worn: Worn) -> list[FloatArray]:
+    if isinstance(worn, np.ndarray):
+        return [worn] if worn.ndim == 2 else list(worn)
+    items = list(worn)
+    if items and np.ndim(items[0]) == 1:  # one profile given as a list of (y, z) points
+        return [np.asarray(items, dtype=np.float64)]
+    return [np.asarray(points, dtype=np.float64) for points in items]
+
+
 def plan_reprofiling(
-    snapshots: Sequence[tuple[float, FloatArray]],
+    snapshots: Sequence[tuple[float, Worn]],
     nominal_points_mm: FloatArray,
     *,
     new_diameter_mm: float,
@@ -232,28 +269,40 @@ def plan_reprofiling(
     allowance_mm: float = 0.0,
     cost_reprofiling: float | None = None,
     cost_wheelset: float | None = None,
+    up_to_km: float | None = None,
 ) -> tuple[list[ReprofilingOption], ReprofilingOption]:
     """Compare re-profiling intervals and return the best one.
 
     Parameters
     ----------
     snapshots : sequence of (float, array_like)
-        ``(mileage_km, worn_points_mm)`` of the run, one per candidate interval (e.g. each
-        stored iteration up to the flange limit). [km], [mm]
+        ``(mileage_km, worn)`` of the run, one per candidate interval; ``worn`` is the worn
+        profile's points or, for the wheels of one wheelset (turned together), a sequence of
+        them. Snapshots without wear, or past ``up_to_km``, are no candidates. [km], [mm]
     nominal_points_mm : array_like, shape (n, 2)
-        The profile the lathe restores. [mm]
+        The profile the lathe restores: the run's new profile, on the run's own points (on
+        other points, interpolation on the steep back of the flange finds a spurious gap). [mm]
     new_diameter_mm, scrap_diameter_mm : float
         Wheel diameter when new and the minimum in service; new > scrap > 0. [mm]
     allowance_mm : float
         Extra radial cut beyond the deepest wear at every re-profiling, >= 0. [mm]
     cost_reprofiling, cost_wheelset : float, optional
-        Cost of one re-profiling and of a new wheelset (any one currency); given together, the
-        best option is the one with the lowest cost per km, otherwise the longest life.
+        Cost of one re-profiling (>= 0) and of a new wheelset (> 0), in any one currency;
+        given together, the best option is the one with the lowest cost per km, otherwise the
+        longest life.
+    up_to_km : float, optional
+        The run's first flange limit (:func:`limit_mileages`): an interval longer than it
+        would run the wheel past the limit. [km]
 
     Returns
     -------
     (list of ReprofilingOption, ReprofilingOption)
         Every option, by interval, and the best one.
+
+    Raises
+    ------
+    ValueError
+        Bad diameters, allowance or costs, or no candidate interval.
     """
     if not (math.isfinite(new_diameter_mm) and math.isfinite(scrap_diameter_mm)):
         raise ValueError("new_diameter_mm and scrap_diameter_mm must be finite")
@@ -266,19 +315,48 @@ def plan_reprofiling(
         raise ValueError(f"allowance_mm must be finite and >= 0, got {allowance_mm!r}")
     if (cost_reprofiling is None) != (cost_wheelset is None):
         raise ValueError("give both cost_reprofiling and cost_wheelset, or neither")
-    candidates = [(km, points) for km, points in snapshots if km > 0.0]
-    if not candidates:
-        raise ValueError("snapshots must include at least one mileage > 0 km")
+    if cost_reprofiling is not None and cost_wheelset is not None:
+        if not (math.isfinite(cost_reprofiling) and cost_reprofiling >= 0.0):
+            raise ValueError(f"cost_reprofiling must be finite and >= 0, got {cost_reprofiling!r}")
+        if not (math.isfinite(cost_wheelset) and cost_wheelset > 0.0):
+            raise ValueError(f"cost_wheelset must be finite and > 0, got {cost_wheelset!r}")
+    if up_to_km is not None and not (math.isfinite(up_to_km) and up_to_km > 0.0):
+        raise ValueError(f"up_to_km must be finite and > 0, got {up_to_km!r}")
     usable_radius_mm = (new_diameter_mm - scrap_diameter_mm) / 2.0
     options: list[ReprofilingOption] = []
-    for interval_km, worn in candidates:
-        depth = turning_depth_mm(nominal_points_mm, worn) + allowance_mm
-        reprofilings = int(usable_radius_mm // depth) if depth > 0.0 else 0
-        life = (reprofilings + 1) * interval_km
+    worn_any = False
+    for interval_km, worn in snapshots:
+        if not math.isfinite(interval_km):
+            raise ValueError(f"a snapshot's mileage must be finite, got {interval_km!r}")
+        if interval_km <= 0.0 or (up_to_km is not None and interval_km > up_to_km):
+            continue
+        wheels = _turned_together(worn)
+        cut = max(turning_depth_mm(nominal_points_mm, points) for points in wheels)
+        if cut <= 0.0:
+            continue  # no wear yet: nothing to turn, no interval to compare
+        worn_any = True
+        depth = cut + allowance_mm
+        tread = max(0.0, *(tread_wear_mm(nominal_points_mm, points) for points in wheels))
+        if tread > usable_radius_mm:  # scrapped within the first interval
+            reprofilings, life = 0, interval_km * usable_radius_mm / tread
+        else:
+            # the relative tolerance keeps an exact multiple (35 / 0.1) from losing one to
+            # the floating-point quotient (349.99...)
+            reprofilings = math.floor((usable_radius_mm - tread) / depth * (1.0 + 1e-12))
+            life = (reprofilings + 1) * interval_km
         cost = None
         if cost_reprofiling is not None and cost_wheelset is not None:
             cost = (reprofilings * cost_reprofiling + cost_wheelset) / life
-        options.append(ReprofilingOption(interval_km, depth, 2.0 * depth, reprofilings, life, cost))
+        options.append(
+            ReprofilingOption(interval_km, depth, 2.0 * depth, tread, reprofilings, life, cost)
+        )
+    if not options:
+        if not worn_any and any(
+            0.0 < km and (up_to_km is None or km <= up_to_km) for km, _ in snapshots
+        ):
+            raise ValueError("no snapshot has any wear to turn: there is no interval to compare")
+        bound = f" up to the first flange limit at {up_to_km:.0f} km" if up_to_km else ""
+        raise ValueError(f"snapshots must include at least one mileage > 0 km{bound}")
     if cost_reprofiling is not None:
         best = min(options, key=lambda o: (o.cost_per_km, -o.life_km))
     else:

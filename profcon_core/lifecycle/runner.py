@@ -337,12 +337,38 @@ def _wheelset_and_vehicle(spec: Mapping[str, Any]) -> tuple[Profile, Profile, Ve
     (:func:`_check_contact_spacing`).
     """
     profiles = spec.get("profiles") or {}
-    wheel = _profile(profiles.get("wheel") or {"builtin": "s1002"}, "profiles.wheel", "wheel")
+    wheel = _new_wheel(spec)
     rail = _profile(profiles.get("rail") or {"builtin": "uic60"}, "profiles.rail", "rail")
     _check_wheelset_fits(wheel, profiles, spec.get("mission") or {})
     vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
     _check_contact_spacing(vehicle, profiles)
     return wheel, rail, vehicle
+
+
+def _new_wheel(spec: Mapping[str, Any]) -> Profile:
+    wheel = (spec.get("profiles") or {}).get("wheel") or {"builtin": "s1002"}
+    return _profile(wheel, "profiles.wheel", "wheel")
+
+
+def _on_run_grid(wheel: Profile) -> np.ndarray:
+    return np.asarray(wheel.resample(WHEEL_GRID_SPACING_MM))
+
+
+def new_wheel_points_mm(spec: Mapping[str, Any]) -> np.ndarray:
+    """Return the new profile every wheel of a run of ``spec`` starts from, (n, 2) (y, z). [mm]
+
+    The SPEC's wheel on the run's grid (every :data:`WHEEL_GRID_SPACING_MM` of arc length),
+    the points its snapshots keep: a worn snapshot compared with these differs only where it
+    wore (compared with the profile's own points, interpolation on the steep back of the
+    flange finds gaps of some 0.06 mm on a new wheel).
+    """
+    return _on_run_grid(_new_wheel(spec))
+
+
+def new_wheel_diameter_mm(spec: Mapping[str, Any]) -> float:
+    """Return the new wheel's diameter at the tread datum, twice the rolling radius. [mm]"""
+    vehicle = vehicle_from_spec(spec.get("vehicle") or {"preset": "etr500-like"})
+    return 2000.0 * vehicle.nominal_rolling_radius_m
 
 
 def check_spec(spec: Mapping[str, Any]) -> None:
@@ -450,7 +476,7 @@ def _build(spec: Mapping[str, Any]) -> Simulation:
             scheme=update.get("scheme", "euler"),
         ),
         stop_rules=stop_rules_from_spec(spec),
-        new_wheel_points_mm=np.asarray(wheel.resample(WHEEL_GRID_SPACING_MM)),
+        new_wheel_points_mm=_on_run_grid(wheel),
         rail=rail,
     )
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import time
 from pathlib import Path
 
@@ -185,11 +186,20 @@ def test_real_runner_runs_quick_json_end_to_end(tmp_path: Path) -> None:
         assert plot.status_code == 200 and plot.content.startswith(b"\x89PNG")
         plan = client.get(f"{location}/maintenance", headers=h)
         assert plan.status_code == 200, plan.text
-        best = plan.json()["wheels"]["ws1-left"]["best"]
+        wheels = plan.json()["wheels"]
+        best = wheels["ws1-left"]["best"]
+        # the two wheels of a wheelset are turned together: one plan, the deeper cut
+        assert wheels["ws1-left"] == wheels["ws1-right"]
+        assert wheels["ws1-left"]["turned_with"] == ["ws1-left", "ws1-right"]
         # three updates of at most 0.1 mm normal depth each; on slopes up to ~30 degrees the
         # radial depth the lathe must cut is at most 0.3 / cos(30 deg) = 0.35 mm, and > 0
         assert 0.0 < best["turning_depth_mm"] <= 0.35
-        assert best["reprofilings"] == int(35.0 // best["turning_depth_mm"])  # (920-850)/2 mm
+        assert 0.0 <= best["tread_wear_mm"] <= best["turning_depth_mm"]
+        # every interval ends above the 850 mm scrap diameter of an 890 mm wheel (etr500-like's
+        # 0.445 m rolling radius, the default new diameter): k = floor((20 mm - w) / depth)
+        assert plan.json()["new_diameter_mm"] == pytest.approx(890.0)
+        usable = 20.0 - best["tread_wear_mm"]
+        assert best["reprofilings"] == math.floor(usable / best["turning_depth_mm"] * (1 + 1e-12))
 
 
 def test_embedded_api_restart_mid_job_loses_nothing(tmp_path: Path) -> None:

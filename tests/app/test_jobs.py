@@ -410,3 +410,33 @@ def test_the_real_runner_names_the_wheel_whose_limit_stops_a_resumed_state() -> 
     stopped = runner.resume(state, {**spec, "stop": {**spec["stop"], "sd_min_mm": 40.0}})
     first = state["loop"]["wheels"][0]["name"]
     assert (runner.finished(stopped), runner.stop_wheel(stopped)) == ("sd_min", first)
+
+
+def test_maintenance_offers_no_interval_past_the_first_flange_limit(factory: Any) -> None:
+    # FAKE toy figures: Sd falls 0.5 mm (+-5 %) per update from 32.5 mm, so a 31.6 mm limit
+    # is crossed between updates 1 and 2 and the run stops on update 2. The snapshot of
+    # update 2 lies past the limit: re-profiling that late would run the wheel below it.
+    from app.services.maintenance import maintenance
+
+    job = _add_job(factory, stop={"max_iterations": 10, "sd_min_mm": 31.6})
+    _run_to_end(factory, job)
+    with factory() as session:
+        row = session.get(Simulation, job)
+        assert row is not None and (row.finish_reason, row.iteration) == ("sd_min", 2)
+        plan = maintenance(
+            session,
+            "own_1",
+            job,
+            new_diameter_mm=None,
+            scrap_diameter_mm=850.0,
+            allowance_mm=0.0,
+            cost_reprofiling=None,
+            cost_wheelset=None,
+        )
+    for wheel in ("left", "right"):
+        limit_km = plan["wheels"][wheel]["up_to_km"]
+        assert limit_km == plan["limits_km"][wheel]["sd_min"]
+        intervals = [o["interval_km"] for o in plan["wheels"][wheel]["options"]]
+        assert intervals and max(intervals) <= limit_km
+        assert plan["wheels"][wheel]["turned_with"] == [wheel]  # toy wheels have no wheelset
+    assert plan["new_diameter_mm"] == 890.0  # etr500-like's 0.445 m rolling radius

@@ -12,6 +12,7 @@ from profcon_core.lifecycle.maintenance import (
     first_limit_mileages,
     limit_mileages,
     plan_reprofiling,
+    tread_wear_mm,
     turning_depth_mm,
 )
 
@@ -137,11 +138,17 @@ def test_best_interval_maximises_life_or_minimises_cost() -> None:
     options, best = plan_reprofiling(
         snapshots, nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
     )
-    # usable radius 35 mm: 35 re-profilings x 100,000 -> 3.6e6 km; 17 x 200,000 -> 3.6e6 km;
-    # 7 x 300,000 -> 2.4e6 km
-    assert [o.reprofilings for o in options] == [35, 17, 7]
-    assert [o.life_km for o in options] == [3.6e6, 3.6e6, 2.4e6]
-    assert best.interval_km == 200_000.0  # equal life: the longer interval needs fewer stops
+    # usable radius 35 mm; the wheel must end every interval above scrap, its tread wear at
+    # the datum (= the depth here) included: k = floor((35 - w) / depth) re-profilings.
+    # 100,000 km: floor(34 / 1) = 34, life 35 x 100,000 = 3.5e6 km (the last interval ends
+    # at 920 - 2 (34 + 1) = 850 mm); 200,000 km: floor(33 / 2) = 16, 3.4e6 km; 300,000 km:
+    # floor(30 / 5) = 6, 2.1e6 km
+    assert [o.reprofilings for o in options] == [34, 16, 6]
+    assert [o.life_km for o in options] == [3.5e6, 3.4e6, 2.1e6]
+    for option, wear in zip(options, (1.0, 2.0, 5.0), strict=True):
+        end_mm = 920.0 - 2.0 * (option.reprofilings * option.turning_depth_mm + wear)
+        assert 850.0 <= end_mm < 850.0 + option.diameter_loss_mm  # one more would go below
+    assert best.interval_km == 100_000.0
     _, cheapest = plan_reprofiling(
         snapshots,
         nominal,
@@ -150,13 +157,108 @@ def test_best_interval_maximises_life_or_minimises_cost() -> None:
         cost_reprofiling=1.0,
         cost_wheelset=10.0,
     )
-    # cost per km: (35 + 10) / 3.6e6 = 12.5e-6, (17 + 10) / 3.6e6 = 7.5e-6,
-    # (7 + 10) / 2.4e6 = 7.08e-6: with wheelsets this cheap the shortest life is the cheapest
+    # cost per km: (34 + 10) / 3.5e6 = 12.6e-6, (16 + 10) / 3.4e6 = 7.65e-6,
+    # (6 + 10) / 2.1e6 = 7.62e-6: with wheelsets this cheap the shortest life is the cheapest
     assert cheapest.interval_km == 300_000.0
-    assert cheapest.cost_per_km == pytest.approx(17.0 / 2.4e6)
+    assert cheapest.cost_per_km == pytest.approx(16.0 / 2.1e6)
+
+
+def test_an_exact_multiple_of_the_depth_is_not_lost_to_rounding() -> None:
+    # 35 // 0.1 is 349.0 in floating point; 0.1 mm of turning per interval with no tread wear
+    # (the wear is all on the flank) leaves room for 350 re-profilings of a 35 mm radius
+    nominal, _ = _wedge()
+    worn = nominal.copy()
+    worn[worn[:, 0] < -2.0, 1] -= 0.1
+    (option,), _ = plan_reprofiling(
+        [(1000.0, worn)], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
+    )
+    assert option.turning_depth_mm == pytest.approx(0.1, rel=1e-12)
+    assert option.reprofilings == 350
+
+
+def test_intervals_past_the_first_limit_and_without_wear_are_no_candidates() -> None:
+    nominal, _ = _wedge()
+
+    def worn(depth: float) -> np.ndarray:
+        points = nominal.copy()
+        points[:, 1] -= depth
+        return points
+
+    snapshots = [(0.0, nominal), (50.0, nominal), (100.0, worn(1.0)), (300.0, worn(2.0))]
+    options, best = plan_reprofiling(
+        snapshots, nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0, up_to_km=250.0
+    )
+    assert [o.interval_km for o in options] == [100.0]
+    with pytest.raises(ValueError, match="first flange limit at 80 km"):
+        plan_reprofiling(
+            snapshots[2:], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0, up_to_km=80.0
+        )
+    with pytest.raises(ValueError, match="no snapshot has any wear"):
+        plan_reprofiling(snapshots[:2], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0)
+
+
+def test_the_wheels_of_a_wheelset_are_turned_to_the_deeper_cut() -> None:
+    nominal, _ = _wedge()
+    shallow, deep = nominal.copy(), nominal.copy()
+    shallow[:, 1] -= 0.5
+    deep[:, 1] -= 0.8
+    (pair,), _ = plan_reprofiling(
+        [(100.0, (shallow, deep))], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
+    )
+    (alone,), _ = plan_reprofiling(
+        [(100.0, deep)], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
+    )
+    assert pair == alone
+    assert pair.turning_depth_mm == pytest.approx(0.8)
+
+
+@pytest.mark.parametrize(
+    ("costs", "says"),
+    [
+        ((-1.0, 10.0), "cost_reprofiling"),
+        ((math.nan, 10.0), "cost_reprofiling"),
+        ((1.0, 0.0), "cost_wheelset"),
+        ((1.0, math.inf), "cost_wheelset"),
+    ],
+)
+def test_costs_that_are_not_costs_are_refused(costs: tuple[float, float], says: str) -> None:
+    nominal, _ = _wedge()
+    worn = nominal.copy()
+    worn[:, 1] -= 0.5
+    with pytest.raises(ValueError, match=says):
+        plan_reprofiling(
+            [(100.0, worn)],
+            nominal,
+            new_diameter_mm=920.0,
+            scrap_diameter_mm=850.0,
+            cost_reprofiling=costs[0],
+            cost_wheelset=costs[1],
+        )
+    with pytest.raises(ValueError, match="finite"):
+        plan_reprofiling(
+            [(math.inf, worn)], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
+        )
 
 
 def test_bad_diameters_are_rejected() -> None:
     nominal, _ = _wedge()
     with pytest.raises(ValueError, match="new_diameter_mm > scrap_diameter_mm"):
         plan_reprofiling([(1.0, nominal)], nominal, new_diameter_mm=800, scrap_diameter_mm=850)
+
+
+def test_the_run_grid_nominal_finds_no_spurious_gap_on_the_flange_back() -> None:
+    # A run's wheels live on its own grid (runner.new_wheel_points_mm); a worn snapshot differs
+    # from it only where it wore. Against the S1002's own points, linear z(y) on the
+    # near-vertical back of the flange differs by ~0.06 mm on a wheel that never wore there,
+    # which swamped the cut of a lightly worn wheel (0.005 mm after one quick.json update).
+    from profcon_core.lifecycle import runner
+    from profcon_core.profiles import builtin
+
+    spec = {"profiles": {"wheel": {"builtin": "S1002"}}}
+    grid = runner.new_wheel_points_mm(spec)
+    worn = grid.copy()
+    tread = np.abs(worn[:, 0]) < 10.0
+    worn[tread, 1] -= 0.01
+    assert turning_depth_mm(grid, worn) == pytest.approx(0.01, abs=1e-12)
+    assert turning_depth_mm(builtin("s1002").points_mm, worn) > 0.05  # what the service used
+    assert tread_wear_mm(grid, worn) == pytest.approx(0.01, abs=1e-12)

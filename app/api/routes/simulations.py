@@ -306,9 +306,15 @@ def get_maintenance(
     session: SessionDep,
     owner: OwnerDep,
     new_diameter_mm: Annotated[
-        float,
-        Query(gt=300.0, le=1500.0, allow_inf_nan=False, description="New wheel diameter [mm]."),
-    ] = 920.0,
+        float | None,
+        Query(
+            gt=300.0,
+            le=1500.0,
+            allow_inf_nan=False,
+            description="New wheel diameter at the tread datum [mm]; default twice the "
+            "SPEC's wheel rolling radius (890 mm for etr500-like).",
+        ),
+    ] = None,
     scrap_diameter_mm: Annotated[
         float,
         Query(
@@ -335,13 +341,15 @@ def get_maintenance(
 ) -> dict[str, Any]:
     """Re-profiling analysis: mileage to each flange limit and the best re-profiling interval.
 
-    Per wheel, every stored snapshot is a candidate interval: the radial depth the lathe must
-    cut to restore the nominal shape, the re-profilings the wheel allows down to the scrap
-    diameter, and the total life (or the cost per km, when both costs are given).
+    Per wheelset, every stored snapshot up to the first flange limit of either wheel is a
+    candidate interval: the radial depth the lathe must cut to restore the nominal shape on
+    both wheels (turned to one diameter), the re-profilings the wheels allow while each
+    interval ends above the scrap diameter, and the total life (or the cost per km, when
+    both costs are given). Each wheel's entry gives its wheelset's plan (``turned_with``).
     """
     from app.services.maintenance import maintenance
 
-    if new_diameter_mm <= scrap_diameter_mm:
+    if new_diameter_mm is not None and new_diameter_mm <= scrap_diameter_mm:
         raise validation("query.scrap_diameter_mm", "must be smaller than new_diameter_mm")
     if (cost_reprofiling is None) != (cost_wheelset is None):
         raise validation("query.cost_wheelset", "give both costs or neither")

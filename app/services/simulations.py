@@ -432,7 +432,22 @@ def create_study(
     if body.include_base:
         variants.append(({}, body.base, None))
     for i, variation in enumerate(body.variations):
+        seen: dict[str, int] = {}
         for j, value in enumerate(variation.values):
+            canonical = json.dumps(value, sort_keys=True)
+            if canonical in seen:  # the same run twice would count as two in the spread
+                raise validation(
+                    f"variations.{i}.values.{j}",
+                    f"{variation.path} = {value!r} is given already (values.{seen[canonical]}): "
+                    "give each value once",
+                )
+            seen[canonical] = j
+            if variation.path == "seed" and body.include_base and value == body.base.seed:
+                raise validation(
+                    f"variations.{i}.values.{j}",
+                    f"seed {value!r} is the base's: the base runs it already (its spread would "
+                    "count the one run twice); leave it out, or set include_base false",
+                )
             try:
                 # a field the base leaves out at its default is added; the schema, checked
                 # once here, refuses a misspelt one

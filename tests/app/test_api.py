@@ -450,6 +450,35 @@ def test_study_fans_out_one_job_per_variant(api: Api) -> None:
     assert problem["errors"][0]["field"] == "variations.0.values.0"
 
 
+def test_a_study_refuses_a_run_it_would_count_twice(api: Api) -> None:
+    # a value given twice, or the base's own seed beside the base, queued the same SPEC twice
+    # and the spread counted it as two replicates (seeds [1, 1, 2])
+    cases = [
+        ({"path": "seed", "values": [1, 2]}, {}, "variations.0.values.0", "the base's"),
+        ({"path": "seed", "values": [2, 3, 2]}, {}, "variations.0.values.2", "given already"),
+        (
+            {"path": "update.threshold_mm", "values": [0.2, 0.2]},
+            {"seeds": [1]},
+            "variations.0.values.1",
+            "given already",
+        ),
+    ]
+    for variation, extra, field, says in cases:
+        body = {"name": "s", "base": quick_spec(seed=1), "variations": [variation], **extra}
+        response = api.client.post("/api/v1/studies", json=body, headers=api.headers())
+        problem = _problem(response, 422)
+        assert problem["errors"][0]["field"] == field and says in problem["detail"]
+    # without the base, its seed is one run like the others
+    body = {
+        "name": "s",
+        "base": quick_spec(seed=1),
+        "include_base": False,
+        "variations": [{"path": "seed", "values": [1, 2]}],
+    }
+    assert api.client.post("/api/v1/studies", json=body, headers=api.headers()).status_code == 201
+    assert len(api.client.get("/api/v1/simulations", headers=api.headers()).json()["items"]) == 2
+
+
 def test_study_runs_every_variant_on_each_seed(api: Api) -> None:
     # replicates: one job per variant and seed, grouped again in the study's spread
     body = {

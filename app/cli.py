@@ -86,6 +86,53 @@ def simulate(
 
 
 @cli.command()
+def maintenance(
+    out: Annotated[
+        Path, typer.Argument(help="Output directory of a profcon simulate run (its --out).")
+    ],
+    new_diameter_mm: Annotated[
+        float | None,
+        typer.Option(
+            min=300.0,
+            max=1500.0,
+            help="New wheel diameter at the tread datum [mm]; default twice the SPEC's "
+            "rolling radius.",
+        ),
+    ] = None,
+    scrap_diameter_mm: Annotated[
+        float,
+        typer.Option(min=300.0, max=1500.0, help="Scrap (minimum in service) diameter [mm]."),
+    ] = 850.0,
+    allowance_mm: Annotated[
+        float, typer.Option(min=0.0, max=20.0, help="Extra radial cut per re-profiling [mm].")
+    ] = 0.0,
+    cost_reprofiling: Annotated[
+        float | None, typer.Option(min=0.0, help="Cost of one re-profiling (any currency).")
+    ] = None,
+    cost_wheelset: Annotated[
+        float | None, typer.Option(help="Cost of a new wheelset (same currency), > 0.")
+    ] = None,
+) -> None:
+    """Plan re-profiling from a run: the best interval per wheelset, maintenance.json.
+
+    Each wheelset's two wheels are turned together to the deeper cut, at an interval no longer
+    than the run's first flange limit, as often as the wheels stay above the scrap diameter
+    (Braghin et al. 2006, sec. 6.1). The longest life wins, or with both costs the lowest
+    cost per km.
+    """
+    from app.maintenance_cli import run_command
+
+    run_command(
+        out,
+        new_diameter_mm=new_diameter_mm,
+        scrap_diameter_mm=scrap_diameter_mm,
+        allowance_mm=allowance_mm,
+        cost_reprofiling=cost_reprofiling,
+        cost_wheelset=cost_wheelset,
+    )
+
+
+@cli.command()
 def serve(
     host: Annotated[str, typer.Option(help="Interface to bind.")] = "127.0.0.1",
     port: Annotated[int, typer.Option(help="TCP port.")] = 8000,

@@ -42,8 +42,11 @@ def maintenance(
     """
     from profcon_core.lifecycle import runner
     from profcon_core.lifecycle.documents import stop_rules_from_spec
-    from profcon_core.lifecycle.loop import wheelset_pairs
-    from profcon_core.lifecycle.maintenance import limit_mileages, plan_reprofiling
+    from profcon_core.lifecycle.maintenance import (
+        PLAN_ASSUMPTIONS,
+        plan_document,
+        plan_wheelsets,
+    )
 
     spec = spec_of(session, owner_id, simulation_id)
     records = history_records(history(session, owner_id, simulation_id))
@@ -56,49 +59,29 @@ def maintenance(
             "query.scrap_diameter_mm",
             f"must be smaller than the new diameter, {new_diameter_mm:g} mm",
         )
-    nominal = nominal_points(spec)
     wheels = sorted({w.wheel for r in records for w in r.wheels})
-    initial = new_wheel_metrics(spec, wheels)
-    limits = limit_mileages(records, initial, stop_rules_from_spec(spec))
-    snapshots = all_snapshots(session, owner_id, simulation_id)
-    paired = wheelset_pairs([(w, initial[w]) for w in wheels])
-    groups: list[tuple[str, ...]] = [(left, right) for (left, _), (right, _) in paired]
-    grouped = {name for group in groups for name in group}
-    groups += [(w,) for w in wheels if w not in grouped]
-    plans: dict[str, Any] = {}
-    for group in groups:
-        reached = [km for w in group for km in limits[w].values() if km is not None]
-        series = [
-            (s.mileage_km, [np.asarray(s.wheels[w].points, dtype=np.float64) for w in group])
-            for s in snapshots
-            if all(w in s.wheels for w in group)
-        ]
-        try:
-            options, best = plan_reprofiling(
-                series,
-                nominal,
-                new_diameter_mm=new_diameter_mm,
-                scrap_diameter_mm=scrap_diameter_mm,
-                allowance_mm=allowance_mm,
-                cost_reprofiling=cost_reprofiling,
-                cost_wheelset=cost_wheelset,
-                up_to_km=min(reached) if reached else None,
-            )
-        except ValueError as error:
-            raise ProblemError(
-                422,
-                "Cannot plan re-profiling",
-                f"{' and '.join(group)}: {error}",
-                type_="/problems/maintenance",
-            ) from error
-        plan = {
-            "turned_with": list(group),
-            "up_to_km": min(reached) if reached else None,
-            "best": best.__dict__,
-            "options": [option.__dict__ for option in options],
-        }
-        for wheel in group:
-            plans[wheel] = plan
+    snapshots: list[tuple[float, dict[str, np.ndarray]]] = []
+    for stored in all_snapshots(session, owner_id, simulation_id):
+        points = {name: np.asarray(w.points, dtype=np.float64) for name, w in stored.wheels.items()}
+        snapshots.append((stored.mileage_km, points))
+    try:
+        limits, wheel_plans = plan_wheelsets(
+            records,
+            snapshots,
+            nominal_points(spec),
+            new_wheel_metrics(spec, wheels),
+            stop_rules_from_spec(spec),
+            new_diameter_mm=new_diameter_mm,
+            scrap_diameter_mm=scrap_diameter_mm,
+            allowance_mm=allowance_mm,
+            cost_reprofiling=cost_reprofiling,
+            cost_wheelset=cost_wheelset,
+        )
+    except ValueError as error:
+        raise ProblemError(
+            422, "Cannot plan re-profiling", str(error), type_="/problems/maintenance"
+        ) from error
+    plans = {wheel: plan_document(plan) for wheel, plan in wheel_plans.items()}
     return {
         "simulation_id": simulation_id,
         "new_diameter_mm": new_diameter_mm,
@@ -106,10 +89,5 @@ def maintenance(
         "allowance_mm": allowance_mm,
         "limits_km": limits,
         "wheels": plans,
-        "assumptions": (
-            "turning restores the nominal profile shape at a smaller radius, both wheels of a "
-            "wheelset to one diameter (the deeper cut); an interval ends before the first "
-            "flange limit of either wheel, and above the scrap diameter at the tread datum; "
-            "after each re-profiling the wheel wears as it did the first time"
-        ),
+        "assumptions": PLAN_ASSUMPTIONS,
     }

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -362,3 +363,126 @@ def plan_reprofiling(
     else:
         best = max(options, key=lambda o: (o.life_km, o.interval_km))
     return options, best
+
+
+@dataclass(frozen=True)
+class WheelsetPlan:
+    """The re-profiling plan of the wheels turned together (a wheelset's two, or one alone).
+
+    Attributes
+    ----------
+    turned_with : tuple of str
+        The wheels the plan is for.
+    up_to_km : float or None
+        The first flange limit either wheel reached in the run: the longest interval allowed
+        (None when none reached one). [km]
+    options : list of ReprofilingOption
+        Every candidate interval (the run's snapshots with wear, up to ``up_to_km``).
+    best : ReprofilingOption
+        The longest life, or the lowest cost per km when costs are given.
+    """
+
+    turned_with: tuple[str, ...]
+    up_to_km: float | None
+    options: list[ReprofilingOption]
+    best: ReprofilingOption
+
+
+def plan_wheelsets(
+    records: Sequence[IterationRecord],
+    snapshots: Sequence[tuple[float, Mapping[str, FloatArray]]],
+    nominal_points_mm: FloatArray,
+    initial: Mapping[str, WheelMetrics],
+    stop_rules: StopRules,
+    *,
+    new_diameter_mm: float,
+    scrap_diameter_mm: float,
+    allowance_mm: float = 0.0,
+    cost_reprofiling: float | None = None,
+    cost_wheelset: float | None = None,
+) -> tuple[dict[str, dict[str, float | None]], dict[str, WheelsetPlan]]:
+    """Plan the re-profiling of a run's wheels: each wheelset's two turned together.
+
+    The two wheels of a wheelset (``<ws>-left``, ``<ws>-right``) are turned to one diameter,
+    so the lathe cuts the deeper of their depths, and before the first flange limit of either
+    (:func:`limit_mileages`); a wheel without a partner is planned alone
+    (:func:`plan_reprofiling` for the rest).
+
+    Parameters
+    ----------
+    records : sequence of IterationRecord
+        The run's iterations, in order.
+    snapshots : sequence of (float, mapping of str to array_like)
+        ``(mileage_km, {wheel: worn_points_mm})``, the run's stored profiles. [km], [mm]
+    nominal_points_mm : array_like, shape (n, 2)
+        The run's new profile on its own points
+        (:func:`profcon_core.lifecycle.runner.new_wheel_points_mm`). [mm]
+    initial : mapping of str to WheelMetrics
+        Each wheel's figures when new.
+    stop_rules : StopRules
+        The flange limits.
+    new_diameter_mm, scrap_diameter_mm, allowance_mm, cost_reprofiling, cost_wheelset
+        As :func:`plan_reprofiling`.
+
+    Returns
+    -------
+    (dict, dict)
+        :func:`limit_mileages`'s result, and each wheel's :class:`WheelsetPlan` (the same
+        object for the wheels turned together).
+
+    Raises
+    ------
+    ValueError
+        As :func:`plan_reprofiling`, its message led by the wheels it concerns.
+    """
+    limits = limit_mileages(records, initial, stop_rules)
+    wheels = sorted(initial)
+    paired = wheelset_pairs([(w, initial[w]) for w in wheels])
+    groups: list[tuple[str, ...]] = [(left, right) for (left, _), (right, _) in paired]
+    grouped = {name for group in groups for name in group}
+    groups += [(w,) for w in wheels if w not in grouped]
+    plans: dict[str, WheelsetPlan] = {}
+    for group in groups:
+        reached = [km for w in group for km in limits[w].values() if km is not None]
+        up_to_km = min(reached) if reached else None
+        series = [
+            (km, [np.asarray(profiles[w], dtype=np.float64) for w in group])
+            for km, profiles in snapshots
+            if all(w in profiles for w in group)
+        ]
+        try:
+            options, best = plan_reprofiling(
+                series,
+                nominal_points_mm,
+                new_diameter_mm=new_diameter_mm,
+                scrap_diameter_mm=scrap_diameter_mm,
+                allowance_mm=allowance_mm,
+                cost_reprofiling=cost_reprofiling,
+                cost_wheelset=cost_wheelset,
+                up_to_km=up_to_km,
+            )
+        except ValueError as error:
+            raise ValueError(f"{' and '.join(group)}: {error}") from error
+        plan = WheelsetPlan(group, up_to_km, options, best)
+        for wheel in group:
+            plans[wheel] = plan
+    return limits, plans
+
+
+PLAN_ASSUMPTIONS = (
+    "turning restores the nominal profile shape at a smaller radius, both wheels of a "
+    "wheelset to one diameter (the deeper cut); an interval ends before the first flange limit "
+    "of either wheel, and above the scrap diameter at the tread datum; after each re-profiling "
+    "the wheel wears as it did the first time"
+)
+"""What a plan of :func:`plan_wheelsets` assumes, in one sentence for its readers."""
+
+
+def plan_document(plan: WheelsetPlan) -> dict[str, Any]:
+    """Return ``plan`` as a JSON document (the service's answer, ``maintenance.json``)."""
+    return {
+        "turned_with": list(plan.turned_with),
+        "up_to_km": plan.up_to_km,
+        "best": asdict(plan.best),
+        "options": [asdict(option) for option in plan.options],
+    }

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -438,3 +439,50 @@ def test_a_key_given_twice_is_refused_with_its_line(tmp_path: Path) -> None:
     assert result.exit_code == 2, result.output
     line = text.splitlines().index('  "seed": 2') + 1
     assert f"{path}:{line}: seed: the key is given twice" in result.output
+
+
+def test_maintenance_plans_a_run_per_wheelset(quick_run: Path, tmp_path: Path) -> None:
+    # the CLI's plan of a run is the service's (one core function): each wheelset's two
+    # wheels share one plan, and the interval counts keep every wheel above scrap
+    out = tmp_path / "run"
+    shutil.copytree(quick_run, out)
+    result = runner.invoke(cli, ["maintenance", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "ws1-left + ws1-right: every" in result.output
+    document = json.loads((out / "maintenance.json").read_text())
+    assert document["new_diameter_mm"] == pytest.approx(890.0)  # etr500-like, 0.445 m
+    wheels = document["wheels"]
+    assert set(wheels) == {f"ws{i}-{side}" for i in range(1, 5) for side in ("left", "right")}
+    for i in range(1, 5):
+        left, right = wheels[f"ws{i}-left"], wheels[f"ws{i}-right"]
+        assert left == right and left["turned_with"] == [f"ws{i}-left", f"ws{i}-right"]
+        for option in left["options"]:
+            k, depth = option["reprofilings"], option["turning_depth_mm"]
+            w = option["tread_wear_mm"]
+            assert 890.0 - 2.0 * (k * depth + w) >= 850.0 > 890.0 - 2.0 * ((k + 1) * depth + w)
+    costly = runner.invoke(
+        cli, ["maintenance", str(out), "--cost-reprofiling", "1", "--cost-wheelset", "100"]
+    )
+    assert costly.exit_code == 0 and "per km" in costly.output
+
+
+@pytest.mark.parametrize(
+    ("arguments", "says"),
+    [
+        (["--cost-reprofiling", "1"], "give both --cost-reprofiling and --cost-wheelset"),
+        (["--scrap-diameter-mm", "900"], "new_diameter_mm > scrap_diameter_mm"),
+        (["--cost-reprofiling", "1", "--cost-wheelset", "0"], "cost_wheelset must be"),
+    ],
+)
+def test_maintenance_refuses_what_it_cannot_plan(
+    quick_run: Path, arguments: list[str], says: str
+) -> None:
+    result = runner.invoke(cli, ["maintenance", str(quick_run), *arguments])
+    assert result.exit_code == 2, result.output
+    assert says in result.output and "Traceback" not in result.output
+
+
+def test_maintenance_of_a_folder_without_a_run_names_it(tmp_path: Path) -> None:
+    result = runner.invoke(cli, ["maintenance", str(tmp_path)])
+    assert result.exit_code == 2
+    assert f"{tmp_path / 'state.json'}: no run here" in result.output

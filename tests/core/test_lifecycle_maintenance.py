@@ -262,3 +262,51 @@ def test_the_run_grid_nominal_finds_no_spurious_gap_on_the_flange_back() -> None
     assert turning_depth_mm(grid, worn) == pytest.approx(0.01, abs=1e-12)
     assert turning_depth_mm(builtin("s1002").points_mm, worn) > 0.05  # what the service used
     assert tread_wear_mm(grid, worn) == pytest.approx(0.01, abs=1e-12)
+
+
+def test_a_wheelset_is_planned_to_its_first_wheel_limit_and_deeper_cut() -> None:
+    # ws1-left reaches Sd 22 mm at 180 km (30 mm at 100 km, 20 mm at 200 km), its partner
+    # never: both are planned up to 180 km, to the left wheel's deeper cut; a lone wheel
+    # keeps its own plan and its own (no) limit
+    from profcon_core.lifecycle.maintenance import plan_wheelsets
+
+    nominal, _ = _wedge()
+
+    def worn(depth: float) -> np.ndarray:
+        points = nominal.copy()
+        points[:, 1] -= depth
+        return points
+
+    def record(iteration: int, km: float, sd_left: float) -> IterationRecord:
+        rows = tuple(
+            WheelRecord(name, sd, 28.0, 10.0, 0.2, 0.1, 0.0, 0.0, 0.0)
+            for name, sd in (("ws1-left", sd_left), ("ws1-right", 31.0), ("spare", 31.0))
+        )
+        return IterationRecord(iteration, km, 1, rows, 0.0)
+
+    records = [record(1, 100.0, 30.0), record(2, 200.0, 20.0)]
+    new = WheelMetrics(sd_mm=32.5, sh_mm=28.0, qr_mm=10.8, conicity=0.2)
+    initial = {name: new for name in ("ws1-left", "ws1-right", "spare")}
+    snapshots = [
+        (100.0, {"ws1-left": worn(0.4), "ws1-right": worn(0.2), "spare": worn(0.1)}),
+        (200.0, {"ws1-left": worn(0.9), "ws1-right": worn(0.5), "spare": worn(0.3)}),
+    ]
+    limits, plans = plan_wheelsets(
+        records,
+        snapshots,
+        nominal,
+        initial,
+        StopRules(),
+        new_diameter_mm=920.0,
+        scrap_diameter_mm=850.0,
+    )
+    assert limits["ws1-left"]["sd_min"] == pytest.approx(180.0)
+    pair = plans["ws1-left"]
+    assert plans["ws1-right"] is pair and pair.turned_with == ("ws1-left", "ws1-right")
+    assert pair.up_to_km == pytest.approx(180.0)
+    assert [(o.interval_km, o.turning_depth_mm) for o in pair.options] == [
+        (100.0, pytest.approx(0.4))
+    ]
+    spare = plans["spare"]
+    assert spare.turned_with == ("spare",) and spare.up_to_km is None
+    assert [o.interval_km for o in spare.options] == [100.0, 200.0]

@@ -1,0 +1,159 @@
+"""``profcon maintenance DIR``: the re-profiling plan of a ``profcon simulate`` run.
+
+Reads the run's ``state.json`` (its SPEC and new wheels), ``history.jsonl`` and the snapshots
+``profiles/iteration_NNN.csv``, plans each wheelset's re-profiling as the service's
+``GET /simulations/{id}/maintenance`` does (:func:`profcon_core.lifecycle.maintenance.
+plan_wheelsets`), prints the best interval per wheelset and writes ``DIR/maintenance.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import typer
+
+from app.simulate_cli import SpecFileError, _read_checkpoint
+
+SCRAP_DIAMETER_MM = 850.0
+"""Default scrap (minimum in service) diameter at the tread datum, as the service's. [mm]"""
+
+
+def _snapshot_points(path: Path) -> dict[str, np.ndarray]:
+    """Return each wheel's worn points of a ``profiles/iteration_NNN.csv``. [mm]"""
+    wheels: dict[str, list[tuple[float, float]]] = {}
+    try:
+        with path.open(encoding="utf-8", newline="") as handle:
+            for number, row in enumerate(csv.DictReader(handle), start=2):
+                try:
+                    point = (float(row["y_mm"]), float(row["z_mm"]))
+                except (KeyError, TypeError, ValueError) as error:
+                    raise SpecFileError(
+                        f"{path}:{number}: not a snapshot row of wheel, y_mm, z_mm ({error})"
+                    ) from error
+                wheels.setdefault(str(row["wheel"]), []).append(point)
+    except (OSError, UnicodeDecodeError) as error:
+        raise SpecFileError(f"{path}: cannot read the snapshot ({error})") from error
+    return {wheel: np.asarray(points, dtype=np.float64) for wheel, points in wheels.items()}
+
+
+def plan(
+    out_dir: Path,
+    *,
+    new_diameter_mm: float | None,
+    scrap_diameter_mm: float,
+    allowance_mm: float,
+    cost_reprofiling: float | None,
+    cost_wheelset: float | None,
+) -> dict[str, Any]:
+    """Plan the re-profiling of the run in ``out_dir``; return ``maintenance.json``'s document.
+
+    Raises
+    ------
+    SpecFileError
+        A file of the run cannot be read, or the inputs cannot be planned with (the message
+        names the file, or the wheels and what is wrong).
+    """
+    from profcon_core.lifecycle import runner
+    from profcon_core.lifecycle.documents import record_from_document, stop_rules_from_spec
+    from profcon_core.lifecycle.maintenance import PLAN_ASSUMPTIONS, plan_document, plan_wheelsets
+
+    if (cost_reprofiling is None) != (cost_wheelset is None):
+        raise SpecFileError("give both --cost-reprofiling and --cost-wheelset, or neither")
+    checkpoint = out_dir / "state.json"
+    if not checkpoint.is_file():
+        raise SpecFileError(f"{checkpoint}: no run here (profcon simulate SPEC --out {out_dir})")
+    state, documents = _read_checkpoint(checkpoint, out_dir / "history.jsonl")
+    if "initial" not in state:
+        raise SpecFileError(f"{checkpoint}: not a checkpoint of profcon simulate (no initial)")
+    spec = state["spec"]
+    try:
+        records = [record_from_document(document) for document in documents]
+    except (KeyError, TypeError, ValueError) as error:
+        history = out_dir / "history.jsonl"
+        raise SpecFileError(f"{history}: not a history record ({error})") from error
+    if not records:
+        raise SpecFileError(f"{out_dir}: the run has no update yet: nothing to plan")
+    mileage = {0: 0.0, **{record.iteration: record.mileage_km for record in records}}
+    snapshots = []
+    for path in sorted((out_dir / "profiles").glob("iteration_*.csv")):
+        iteration = int(path.stem.rsplit("_", 1)[1])
+        if iteration in mileage:
+            snapshots.append((mileage[iteration], _snapshot_points(path)))
+    if new_diameter_mm is None:
+        new_diameter_mm = runner.new_wheel_diameter_mm(spec)
+    try:
+        limits, plans = plan_wheelsets(
+            records,
+            snapshots,
+            runner.new_wheel_points_mm(spec),
+            runner.initial_metrics(state),
+            stop_rules_from_spec(spec),
+            new_diameter_mm=new_diameter_mm,
+            scrap_diameter_mm=scrap_diameter_mm,
+            allowance_mm=allowance_mm,
+            cost_reprofiling=cost_reprofiling,
+            cost_wheelset=cost_wheelset,
+        )
+    except ValueError as error:
+        raise SpecFileError(f"{out_dir}: cannot plan re-profiling: {error}") from error
+    return {
+        "new_diameter_mm": new_diameter_mm,
+        "scrap_diameter_mm": scrap_diameter_mm,
+        "allowance_mm": allowance_mm,
+        "cost_reprofiling": cost_reprofiling,
+        "cost_wheelset": cost_wheelset,
+        "limits_km": limits,
+        "wheels": {wheel: plan_document(p) for wheel, p in plans.items()},
+        "assumptions": PLAN_ASSUMPTIONS,
+    }
+
+
+def run_command(
+    out_dir: Path,
+    *,
+    new_diameter_mm: float | None,
+    scrap_diameter_mm: float,
+    allowance_mm: float,
+    cost_reprofiling: float | None,
+    cost_wheelset: float | None,
+) -> None:
+    """Body of ``profcon maintenance``: the plan printed and written, exit 2 on bad input."""
+    try:
+        document = plan(
+            out_dir,
+            new_diameter_mm=new_diameter_mm,
+            scrap_diameter_mm=scrap_diameter_mm,
+            allowance_mm=allowance_mm,
+            cost_reprofiling=cost_reprofiling,
+            cost_wheelset=cost_wheelset,
+        )
+    except SpecFileError as error:
+        typer.echo(f"profcon maintenance: {error}", err=True)
+        raise typer.Exit(code=2) from error
+    path = out_dir / "maintenance.json"
+    path.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    typer.echo(
+        f"re-profiling from {document['new_diameter_mm']:g} mm to scrap at "
+        f"{document['scrap_diameter_mm']:g} mm; the plan of each wheelset in {path}"
+    )
+    told: set[tuple[str, ...]] = set()
+    for entry in document["wheels"].values():
+        group = tuple(entry["turned_with"])
+        if group in told:
+            continue
+        told.add(group)
+        best = entry["best"]
+        limit = entry["up_to_km"]
+        cost = best["cost_per_km"]
+        typer.echo(
+            f"  {' + '.join(group)}: every {best['interval_km']:,.0f} km, "
+            f"{best['turning_depth_mm']:.3f} mm cut, {best['reprofilings']} re-profilings, "
+            f"life {best['life_km']:,.0f} km"
+            + (f", {cost:.4g} per km" if cost is not None and math.isfinite(cost) else "")
+            + (f" (first flange limit at {limit:,.0f} km)" if limit is not None else "")
+        )

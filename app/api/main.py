@@ -196,7 +196,8 @@ def create_app(
         },
     )
     def readyz() -> Response:
-        """Readiness: database reachable and migrated; broker reachable in celery mode."""
+        """Readiness: database reachable and migrated; broker reachable in celery mode, the
+        dispatcher running in embedded mode."""
         checks: dict[str, str] = {}
         try:
             with engine.connect() as connection:
@@ -214,6 +215,9 @@ def create_app(
             except Exception as error:
                 log.warning("readyz: broker unreachable: %r", error)
                 checks["broker"] = f"unreachable: {type(error).__name__}"
+        alive = getattr(chosen, "alive", None)  # the embedded dispatcher's thread
+        if alive is not None:
+            checks["dispatcher"] = "ok" if alive() else "stopped: restart the service"
         down = [name for name, state in checks.items() if state != "ok"]
         health = Health(
             status="unavailable" if down else "ok",

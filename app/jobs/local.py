@@ -5,6 +5,10 @@ to a :class:`concurrent.futures.ProcessPoolExecutor` (spawn context: no fork aft
 whose processes call the same :func:`app.jobs.execute.run_iteration` as the Celery worker.
 A finished iteration that says CONTINUE is handed out again. No Redis, no PostgreSQL, no
 Celery eager mode (service-notes.md section 3).
+
+A pool process that dies (killed, out of memory) breaks the whole pool: the dispatcher starts
+a new one, and the job it was running is claimed again when its lease expires, from its last
+stored iteration, as a Celery worker's would be. A pool process whose API process died exits.
 """
 
 from __future__ import annotations
@@ -12,9 +16,16 @@ from __future__ import annotations
 import functools
 import logging
 import multiprocessing
+import os
 import threading
 import time
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import (
+    BrokenExecutor,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+)
 from typing import Literal
 
 from sqlalchemy import Engine
@@ -54,6 +65,26 @@ def run_in_child(
     runner = make_runner(runner_name, fake_step_seconds=fake_step_seconds, threads=threads)
     limits = JobLimits(lease_seconds=lease_seconds, max_attempts=max_attempts)
     return str(run_iteration(factory, runner, job_id, worker_id=new_worker_id(), limits=limits))
+
+
+PARENT_POLL_SECONDS = 2.0
+"""How often a pool process checks that the API process that started it is alive. [s]"""
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Pool initializer: end this process when ``parent_pid`` is gone (SIGKILLed API).
+
+    A killed parent leaves its pool processes to init, each holding its memory (some 270 MB
+    with the kernels loaded) and perhaps a job's lease; the lease then expires as after any
+    crash, and the job resumes in the next API process.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="profcon-parent-watch", daemon=True).start()
 
 
 def _warm_child(seconds: float) -> None:
@@ -111,20 +142,41 @@ class LocalDispatcher:
         self._engine = make_engine(database_url)
         self._factory = make_session_factory(self._engine)
         self._in_flight: dict[str, Future[str]] = {}
+        self._broken = threading.Event()  # a pool process died: the pool takes no more work
 
     def start(self) -> None:
         """Start the pool and the dispatching thread."""
-        if self.executor_kind == "process":
-            context = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
-            # start every process now (spawning costs ~1 s each), not on the first jobs
-            for _ in range(self.workers):
-                self._pool.submit(_warm_child, 0.2)
-        else:
-            self._pool = ThreadPoolExecutor(max_workers=self.workers)
+        self._pool = self._new_pool()
         self._thread = threading.Thread(target=self._loop, name="profcon-dispatcher", daemon=True)
         self._thread.start()
         log.info("local dispatcher started: %d %s worker(s)", self.workers, self.executor_kind)
+
+    def _new_pool(self) -> Executor:
+        if self.executor_kind == "thread":
+            return ThreadPoolExecutor(max_workers=self.workers)
+        context = multiprocessing.get_context("spawn")
+        pool = ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=context,
+            initializer=_exit_with_parent,
+            initargs=(os.getpid(),),
+        )
+        # start every process now (spawning costs ~1 s each), not on the first jobs
+        for _ in range(self.workers):
+            pool.submit(_warm_child, 0.2)
+        return pool
+
+    def _replace_broken_pool(self) -> None:
+        """Start a new pool in place of one a dead process broke (its futures have failed)."""
+        log.error("a pool process died: starting a new pool; its job resumes after its lease")
+        broken, self._pool = self._pool, self._new_pool()
+        self._broken.clear()
+        if broken is not None:
+            broken.shutdown(wait=False, cancel_futures=True)
+
+    def alive(self) -> bool:
+        """Whether the dispatching thread runs (``/readyz`` reports it)."""
+        return self._thread is not None and self._thread.is_alive()
 
     def notify(self, job_ids: list[str]) -> None:
         """Wake the dispatcher: new jobs were committed."""
@@ -143,6 +195,10 @@ class LocalDispatcher:
     def _done(self, job_id: str, future: Future[str]) -> None:
         try:
             outcome = future.result()
+        except BrokenExecutor:  # the process died: the lease expires, the job is claimed again
+            log.error("the pool process running job %s died", job_id)
+            self._broken.set()
+            outcome = "lost"
         except Exception:  # the lease expires and the job is claimed again (attempt cap)
             log.exception("iteration of job %s raised", job_id)
             outcome = "error"
@@ -178,17 +234,30 @@ class LocalDispatcher:
     def _loop(self) -> None:
         while not self._stop.is_set():
             self._wake.clear()
-            free = self.workers - len(self._in_flight)
-            if free > 0:
-                try:
-                    ids = claimable_ids(self._factory, free, exclude=list(self._in_flight))
-                except Exception:
-                    log.exception("local dispatcher could not read the jobs table")
-                    ids = []
-                for job_id in ids:
-                    self._submit(job_id)
+            try:
+                self._dispatch()
+            except Exception:  # never let the thread die: nothing would run until a restart
+                log.exception("local dispatcher: dispatching failed; trying again")
             self._wake.wait(self.poll_seconds)
         time.sleep(0)  # let callbacks run before shutdown
+
+    def _dispatch(self) -> None:
+        if self._broken.is_set():
+            self._replace_broken_pool()
+        free = self.workers - len(self._in_flight)
+        if free <= 0:
+            return
+        try:
+            ids = claimable_ids(self._factory, free, exclude=list(self._in_flight))
+        except Exception:
+            log.exception("local dispatcher could not read the jobs table")
+            return
+        for job_id in ids:
+            try:
+                self._submit(job_id)
+            except BrokenExecutor:  # broke since the last look: a new pool, then next round
+                self._broken.set()
+                return
 
 
 __all__ = ["LocalDispatcher", "Outcome", "run_in_child"]

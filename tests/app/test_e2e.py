@@ -202,6 +202,85 @@ def test_real_runner_runs_quick_json_end_to_end(tmp_path: Path) -> None:
         assert best["reprofilings"] == math.floor(usable / best["turning_depth_mm"] * (1 + 1e-12))
 
 
+def test_embedded_pool_process_killed_mid_job_is_replaced_and_loses_nothing(
+    tmp_path: Path,
+) -> None:
+    # SIGKILL of the pool process broke the pool and killed the dispatching thread: nothing ran
+    # again until a restart. Now a new pool takes the job up once its lease expires.
+    import os
+    import signal
+
+    url = f"sqlite:///{tmp_path / 'profcon.sqlite'}"
+    upgrade(url)
+    settings = make_settings(url, tmp_path, fake_step_seconds=0.3, lease_seconds=1.0)
+    engine = make_engine(url)
+    key = create_key(make_session_factory(engine), "alice")
+    engine.dispose()
+    h = {"Authorization": f"Bearer {key}"}
+    with TestClient(create_app(settings)) as client:
+        dispatcher = client.app.state.dispatcher  # type: ignore[attr-defined]
+        location = client.post(
+            "/api/v1/simulations", headers=h, json=quick_spec(stop={"max_iterations": 8})
+        ).headers["location"]
+        deadline = time.monotonic() + 30
+        while client.get(location, headers=h).json()["progress"]["iteration"] < 2:
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        for pid in list(dispatcher._pool._processes):  # mid-iteration: each takes 0.3 s
+            os.kill(pid, signal.SIGKILL)
+        job = _poll(client, location, h, timeout=60)
+        assert job["status"] == "succeeded", job
+        history = client.get(f"{location}/history", headers=h).json()["items"]
+        assert [item["iteration"] for item in history] == list(range(1, 9))
+        # the dispatcher still runs new jobs, and says so
+        second = client.post("/api/v1/simulations", headers=h, json=quick_spec()).headers
+        assert _poll(client, second["location"], h, timeout=60)["status"] == "succeeded"
+        ready = client.get("/readyz").json()
+        assert ready["checks"]["dispatcher"] == "ok"
+
+
+def test_pool_processes_exit_when_the_api_process_is_killed(tmp_path: Path) -> None:
+    # a SIGKILLed API process left its pool processes to init, each holding its memory
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    url = f"sqlite:///{tmp_path / 'profcon.sqlite'}"
+    upgrade(url)
+    script = (
+        "import sys, time\n"
+        "from app.jobs.local import LocalDispatcher\n"
+        f"d = LocalDispatcher({url!r}, 'fake', workers=2)\n"
+        "d.start()\n"
+        "time.sleep(1.0)\n"
+        "print(' '.join(str(pid) for pid in d._pool._processes), flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    with subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=REPO
+    ) as api:
+        assert api.stdout is not None
+        children = [int(pid) for pid in api.stdout.readline().split()]
+        assert len(children) == 2
+        os.kill(api.pid, signal.SIGKILL)
+        api.wait(timeout=10)
+
+    def running(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        # a zombie of an exited child still answers until its new parent (init) reaps it
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(")")[-1].split()[0] != "Z"
+
+    deadline = time.monotonic() + 15  # they look every PARENT_POLL_SECONDS (2 s)
+    while any(running(pid) for pid in children):
+        assert time.monotonic() < deadline, "pool processes outlived their API process"
+        time.sleep(0.2)
+
+
 def test_embedded_api_restart_mid_job_loses_nothing(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'profcon.sqlite'}"
     upgrade(url)

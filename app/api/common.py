@@ -5,6 +5,7 @@ The route class :class:`StrictJSONRoute` refuses a JSON body that gives a key tw
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Coroutine
 from email.message import Message
 from typing import Any
@@ -18,7 +19,7 @@ from sqlalchemy.orm import Session
 
 from app.errors import PROBLEM_MEDIA_TYPE
 from app.json_text import RepeatedKeyError, loads_strict
-from app.problems import validation
+from app.problems import ProblemError, validation
 from app.schemas import Problem
 from app.services.common import content_hash, remember_response, stored_response
 
@@ -62,7 +63,8 @@ class StrictJSONRoute(APIRoute):
     FastAPI parses a body with :func:`json.loads`, which keeps the last of a repeated key
     without a word: a request could run with a value its author did not mean. ``profcon
     simulate`` refuses such a SPEC file (:func:`app.json_text.loads_strict`); so does the
-    service. A body that is not JSON at all is left to FastAPI's own answer.
+    service. A body that is not JSON is 400 (``/problems/invalid-json``, where it fails), as
+    documented; FastAPI's own answer was a 422 naming the character offset as the field.
     """
 
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
@@ -70,8 +72,9 @@ class StrictJSONRoute(APIRoute):
         handler = super().get_route_handler()
 
         async def strict(request: Request) -> Response:
-            if _json_body(request):
-                body = await request.body()  # kept on the request: FastAPI reads it again
+            # the request keeps the body it read, for FastAPI to parse again
+            body = await request.body() if _json_body(request) else b""
+            if body:  # an empty body is no document (FastAPI's own rule)
                 try:
                     loads_strict(body)
                 except RepeatedKeyError as error:
@@ -80,11 +83,23 @@ class StrictJSONRoute(APIRoute):
                         "the key is given twice in one object (JSON would keep the last one "
                         "silently); give it once",
                     ) from error
-                except (ValueError, RecursionError):
-                    pass  # not JSON (JSONDecodeError, UnicodeDecodeError): FastAPI answers
+                except json.JSONDecodeError as error:
+                    raise _invalid_json(
+                        f"line {error.lineno}, column {error.colno}: {error.msg}"
+                    ) from error
+                except UnicodeDecodeError as error:
+                    raise _invalid_json(f"byte {error.start} is not UTF-8") from error
+                except RecursionError as error:
+                    raise _invalid_json("nested too deeply") from error
             return await handler(request)
 
         return strict
+
+
+def _invalid_json(where: str) -> ProblemError:
+    return ProblemError(
+        400, "Bad request", f"the body is not JSON: {where}", type_="/problems/invalid-json"
+    )
 
 
 def _json_body(request: Request) -> bool:

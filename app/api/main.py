@@ -196,8 +196,7 @@ def create_app(
         },
     )
     def readyz() -> Response:
-        """Readiness: database reachable and migrated; broker reachable in celery mode, the
-        dispatcher running in embedded mode."""
+        """Readiness: the database migrated, the broker (celery) or dispatcher (embedded)."""
         checks: dict[str, str] = {}
         try:
             with engine.connect() as connection:

@@ -176,9 +176,12 @@ def test_a_key_given_twice_is_422_naming_it(api: Api) -> None:
     )
     listed = api.client.get("/api/v1/simulations", headers=api.headers()).json()
     assert len(listed["items"]) == 1
-    # a body that is not JSON keeps FastAPI's own answer
-    broken = api.client.post("/api/v1/simulations", content='{"seed": 1,', headers=json_headers)
-    _problem(broken, 422)
+    # a body that is not JSON is 400, as documented (FastAPI's own answer was 422 naming the
+    # character offset as the field)
+    for body, says in (('{"seed": 1,', "line 1, column 12"), (b'{"a": "\xff"}', "not UTF-8")):
+        broken = api.client.post("/api/v1/simulations", content=body, headers=json_headers)
+        problem = _problem(broken, 400)
+        assert problem["type"] == "/problems/invalid-json" and says in problem["detail"]
 
 
 def test_oversize_body_is_413(api: Api) -> None:

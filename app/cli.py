@@ -135,7 +135,7 @@ def maintenance(
 @cli.command()
 def serve(
     host: Annotated[str, typer.Option(help="Interface to bind.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option(help="TCP port.")] = 8000,
+    port: Annotated[int, typer.Option(min=1, max=65535, help="TCP port.")] = 8000,
     workers: Annotated[
         int,
         typer.Option(
@@ -169,6 +169,8 @@ def serve(
     if settings.database_url is None:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         upgrade(settings.effective_database_url)
+    else:  # a configured database is migrated by its operator (profcon db upgrade)
+        _require_schema(settings.effective_database_url)
     if settings.embedded:
         engine = make_engine(settings.effective_database_url)
         try:
@@ -263,14 +265,57 @@ def db_upgrade(
     revision: Annotated[str, typer.Argument(help="Target revision.")] = "head",
 ) -> None:
     """Apply the Alembic migrations to the configured database."""
+    from alembic.util.exc import CommandError
+
     from app.db.migrate import upgrade
     from app.settings import get_settings
 
     settings = get_settings()
     if settings.database_url is None:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-    upgrade(settings.effective_database_url, revision)
-    typer.echo(f"profcon: database at {revision}", err=True)
+    try:
+        upgrade(settings.effective_database_url, revision)
+    except CommandError as error:  # an unknown revision, say
+        typer.echo(f"profcon db upgrade: {error}", err=True)
+        raise typer.Exit(code=2) from error
+    # the revision it is at: "upgrade" to an older one than the database's changes nothing
+    typer.echo(f"profcon: database at {_revision_of(settings.effective_database_url)}", err=True)
+
+
+def _revision_of(database_url: str) -> str:
+    """Return the database's revision as ``id (head)``, ``id`` or ``no schema``."""
+    from app.db.engine import make_engine
+    from app.db.migrate import current_revision, head_revision
+
+    engine = make_engine(database_url)
+    try:
+        revision = current_revision(engine)
+    finally:
+        engine.dispose()
+    if revision is None:
+        return "no schema"
+    return f"{revision} (head)" if revision == head_revision() else revision
+
+
+def _require_schema(database_url: str) -> None:
+    """Exit 2 when the configured database has no schema yet (``profcon db upgrade``)."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    try:
+        revision = _revision_of(database_url)
+    except SQLAlchemyError:  # unreachable: the API starts and answers 503 until it is back
+        return
+    if revision == "no schema":
+        typer.echo(
+            "profcon: the database has no schema yet: run 'profcon db upgrade' first", err=True
+        )
+        raise typer.Exit(code=2)
+    if not revision.endswith("(head)"):
+        typer.echo(
+            f"profcon: warning: the database is at {revision}, not the head: run 'profcon db "
+            "upgrade' (/readyz answers 503 until then)",
+            err=True,
+        )
 
 
 @contextmanager

@@ -73,3 +73,34 @@ def test_serve_refuses_several_workers_in_embedded_mode(embedded_env: Path) -> N
     result = CliRunner().invoke(cli, ["serve", "--workers", "2"])
     assert result.exit_code == 2
     assert "--workers > 1 needs PROFCON_BROKER_URL" in result.output
+
+
+def test_db_upgrade_says_the_revision_it_is_at_and_refuses_an_unknown_one(
+    embedded_env: Path,
+) -> None:
+    # "database at base" was printed after an upgrade to base that changed nothing, and an
+    # unknown revision ended in alembic's traceback
+    from app.db.migrate import head_revision
+
+    runner = CliRunner()
+    upgraded = runner.invoke(cli, ["db", "upgrade"])
+    assert upgraded.exit_code == 0 and f"database at {head_revision()} (head)" in upgraded.output
+    base = runner.invoke(cli, ["db", "upgrade", "base"])
+    assert base.exit_code == 0 and f"database at {head_revision()} (head)" in base.output
+    bogus = runner.invoke(cli, ["db", "upgrade", "bogus"])
+    assert bogus.exit_code == 2 and "profcon db upgrade:" in bogus.output
+    assert "Traceback" not in bogus.output
+
+
+def test_serve_refuses_a_configured_database_without_schema_and_a_bad_port(
+    embedded_env: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from app.settings import get_settings
+
+    monkeypatch.setenv("PROFCON_DATABASE_URL", f"sqlite:///{embedded_env / 'new.sqlite'}")
+    get_settings.cache_clear()
+    result = CliRunner().invoke(cli, ["serve", "--port", "8123"])
+    assert result.exit_code == 2, result.output
+    assert "run 'profcon db upgrade' first" in result.output
+    port = CliRunner().invoke(cli, ["serve", "--port", "99999"])
+    assert port.exit_code == 2 and "Traceback" not in port.output

@@ -1,5 +1,8 @@
-# ProfCon in its distributed mode: API, Celery workers, Redis broker, PostgreSQL, Flower (behind
-# basic auth). `docker compose up --build`; the API is then on http://127.0.0.1:8000.
+# ProfCon in its distributed mode: API, Celery workers, Redis broker, PostgreSQL.
+#   docker compose up --build                       # the API is then on http://127.0.0.1:8000
+#   docker compose exec api profcon keys create --owner alice   # prints an API key
+# Flower (the Celery monitor, behind basic auth) is in the "monitoring" profile:
+#   FLOWER_PASSWORD=... docker compose --profile monitoring up   # http://127.0.0.1:5555
 x-profcon: &profcon
   build: .
   image: profcon:latest
@@ -60,7 +63,19 @@ services:
       interval: 5s
   flower:
     <<: *profcon
-    command: ["celery", "--broker=redis://redis:6379/0", "flower", "--basic-auth=${FLOWER_USER:-admin}:${FLOWER_PASSWORD:?set FLOWER_PASSWORD}"]
+    profiles: ["monitoring"]
+    # the password is checked when flower starts, not when compose reads the file: a "${...:?}"
+    # here made every `docker compose up` fail without FLOWER_PASSWORD, flower or not
+    environment:
+      FLOWER_USER: ${FLOWER_USER:-admin}
+      FLOWER_PASSWORD: ${FLOWER_PASSWORD:-}
+    command:
+      - sh
+      - -c
+      - >-
+        test -n "$$FLOWER_PASSWORD" || { echo "set FLOWER_PASSWORD for flower" >&2; exit 2; };
+        exec celery --broker=redis://redis:6379/0 flower
+        --basic-auth="$$FLOWER_USER:$$FLOWER_PASSWORD"
     ports: ["127.0.0.1:5555:5555"]
     healthcheck:
       disable: true

@@ -237,9 +237,10 @@ def extend(
     is that of a run submitted with the new rules (to the bit after a stop on the iteration
     cap or a limit; after a mileage cap the last update before the old cap differs, as the
     cap had shortened its n). The fields of ``stop`` that are given replace the job's; the
-    others keep the job's values. A job that ended otherwise (no wear, a failure, a
-    cancellation), one still queued or running, and one checkpointed in an earlier state
-    format cannot be extended (409).
+    others keep the job's values. A rule the stored run has passed already ends it at once, at
+    its last update (nothing is rewound or recomputed). A job that ended otherwise (no wear, a
+    failure, a cancellation), one still queued or running, and one checkpointed in an earlier
+    state format cannot be extended (409).
     """
     row = _owned(session, owner_id, simulation_id)
     if row.status != "succeeded" or row.finish_reason not in loop.LIMIT_STOPS:

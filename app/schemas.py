@@ -28,19 +28,25 @@ class _In(BaseModel):
 class Page(BaseModel, Generic[T]):
     """One page of a list; follow ``next_page_token`` until it is null (no total count)."""
 
-    items: list[T]
+    items: list[T] = Field(description="The items of this page, oldest first.")
     next_page_token: str | None = Field(description="Cursor of the next page, or null.")
 
 
 class Problem(BaseModel):
     """RFC 9457 problem details."""
 
-    type: str
-    title: str
-    status: int
-    detail: str
-    instance: str | None = None
-    errors: list[dict[str, Any]] | None = None
+    type: str = Field(
+        description="URI reference of the problem type (RFC 9457), e.g. /problems/validation-error."
+    )
+    title: str = Field(description="Short summary of the problem type (RFC 9457).")
+    status: int = Field(description="HTTP status code of this answer (RFC 9457).")
+    detail: str = Field(description="What went wrong this time (RFC 9457).")
+    instance: str | None = Field(
+        default=None, description="The request path the problem occurred on (RFC 9457)."
+    )
+    errors: list[dict[str, Any]] | None = Field(
+        default=None, description="Per-field errors, each {field: dotted path, message}; on 422."
+    )
 
 
 # ---------------------------------------------------------------- profiles
@@ -65,18 +71,20 @@ class FlangeParameters(BaseModel):
 class ProfilePublic(BaseModel):
     """A stored or built-in profile."""
 
-    id: str
-    name: str
-    kind: Literal["wheel", "rail"]
+    id: str = Field(description="Profile id (pro_...), or the built-in's name.")
+    name: str = Field(description="Label.")
+    kind: Literal["wheel", "rail"] = Field(description="Wheel or rail profile.")
     builtin: bool = Field(description="Built-in profiles are read-only.")
-    source_format: str
+    source_format: str = Field(description="Format it was given in (json, csv, simpack, builtin).")
     points: list[tuple[float, float]] = Field(description="Points (y, z) [mm].")
     flange: FlangeParameters | None = Field(
         description="Sd/Sh/qR of a wheel profile (null for rails, or when the profiles "
         "library is not available)."
     )
     in_use: bool = Field(description="Used by a job: immutable from then on.")
-    created_at: dt.datetime | None
+    created_at: dt.datetime | None = Field(
+        description="When it was stored (UTC); null for a built-in."
+    )
 
 
 # ---------------------------------------------------------------- vehicles
@@ -91,12 +99,14 @@ class VehicleCreate(_In):
 class VehiclePublic(BaseModel):
     """A stored vehicle."""
 
-    id: str
-    name: str
-    preset: str | None
-    parameters: VehicleParameters | None
-    in_use: bool
-    created_at: dt.datetime
+    id: str = Field(description="Vehicle id (veh_...).")
+    name: str = Field(description="Label.")
+    preset: str | None = Field(description="Preset it is, or null for parameters.")
+    parameters: VehicleParameters | None = Field(
+        description="Its parameters (each unit in its field name), or null for a preset."
+    )
+    in_use: bool = Field(description="Used by a job: immutable from then on.")
+    created_at: dt.datetime = Field(description="When it was stored (UTC).")
 
 
 # ---------------------------------------------------------------- tracks
@@ -112,12 +122,14 @@ class TrackCreate(_In):
 class TrackPublic(BaseModel):
     """A stored mission track."""
 
-    id: str
-    name: str
-    sections: list[TrackSection]
+    id: str = Field(description="Track id (trk_...).")
+    name: str = Field(description="Label.")
+    sections: list[TrackSection] = Field(
+        description="The sections in order (each field's unit in its name)."
+    )
     length_m: float = Field(description="Total length of the sections [m].")
-    in_use: bool
-    created_at: dt.datetime
+    in_use: bool = Field(description="Used by a job: immutable from then on.")
+    created_at: dt.datetime = Field(description="When it was stored (UTC).")
 
 
 # ---------------------------------------------------------------- simulations
@@ -133,24 +145,32 @@ class Progress(BaseModel):
 class SimulationPublic(BaseModel):
     """The status monitor of a simulation job."""
 
-    id: str
-    status: JobStatus
-    cancel_requested: bool
-    progress: Progress
+    id: str = Field(description="Simulation id (sim_...).")
+    status: JobStatus = Field(description="queued, running, succeeded, failed or cancelled.")
+    cancel_requested: bool = Field(
+        description="A cancel was asked for; a running job stops after its iteration."
+    )
+    progress: Progress = Field(description="Updates and mileage done, and the estimated time left.")
     finish_reason: str | None = Field(description="Stop rule that ended the run.")
     error: Problem | None = Field(description="Problem details when failed.")
-    study_id: str | None
-    variant: dict[str, Any] | None
-    created_at: dt.datetime
-    started_at: dt.datetime | None
-    finished_at: dt.datetime | None
-    links: dict[str, str]
+    study_id: str | None = Field(description="The study the job belongs to, or null.")
+    variant: dict[str, Any] | None = Field(
+        description="The study's changes to its base SPEC for this job ({path: value}), or null."
+    )
+    created_at: dt.datetime = Field(description="When it was submitted (UTC).")
+    started_at: dt.datetime | None = Field(
+        description="When its first iteration started (UTC), or null."
+    )
+    finished_at: dt.datetime | None = Field(description="When it ended (UTC), or null.")
+    links: dict[str, str] = Field(
+        description="Related resources by name (self, history, snapshots, plots), as paths."
+    )
 
 
 class WheelRecordPublic(BaseModel):
     """History of one wheel at one iteration."""
 
-    wheel: str
+    wheel: str = Field(description="Wheel name, <wheelset>-<side> (ws1-left, ...).")
     sd_mm: float | None = Field(default=None, description="Flange thickness [mm].")
     sh_mm: float | None = Field(default=None, description="Flange height [mm].")
     qr_mm: float | None = Field(default=None, description="Flange slope [mm].")
@@ -167,10 +187,10 @@ class WheelRecordPublic(BaseModel):
 class IterationPublic(BaseModel):
     """One row of the history."""
 
-    iteration: int
+    iteration: int = Field(description="Number of the profile update, from 1 [-].")
     mileage_km: float = Field(description="Mileage at the end of the iteration [km].")
     wall_seconds: float = Field(description="Wall time of the iteration [s].")
-    wheels: list[WheelRecordPublic]
+    wheels: list[WheelRecordPublic] = Field(description="Each wheel's figures after the update.")
     stop_reason: str | None = Field(
         default=None,
         description="The stop rule this iteration met (sd_min, qr_min, sh_max, "
@@ -193,8 +213,8 @@ class IterationPublic(BaseModel):
 class EnvironmentSegment(BaseModel):
     """A run of iterations computed in one environment."""
 
-    first_iteration: int
-    last_iteration: int
+    first_iteration: int = Field(description="First iteration of the segment [-].")
+    last_iteration: int = Field(description="Last iteration of the segment [-].")
     environment_id: str | None = Field(
         description="Digest of the environment, or null where it was not recorded."
     )
@@ -210,8 +230,8 @@ class EnvironmentSegment(BaseModel):
 class History(BaseModel):
     """The history of a simulation."""
 
-    simulation_id: str
-    items: list[IterationPublic]
+    simulation_id: str = Field(description="The simulation.")
+    items: list[IterationPublic] = Field(description="One record per profile update, in order.")
     computed_on: list[EnvironmentSegment] = Field(
         default_factory=list,
         description="Where the iterations were computed: one segment per run of iterations "
@@ -222,9 +242,11 @@ class History(BaseModel):
 class SnapshotSummary(BaseModel):
     """A snapshot without its arrays."""
 
-    iteration: int
-    mileage_km: float
-    href: str
+    iteration: int = Field(
+        description="Profile update the snapshot follows (0: the new wheels) [-]."
+    )
+    mileage_km: float = Field(description="Mileage at that update [km].")
+    href: str = Field(description="Path of the snapshot with its profiles.")
 
 
 class WheelSnapshot(BaseModel):
@@ -237,9 +259,66 @@ class WheelSnapshot(BaseModel):
 class SnapshotPublic(BaseModel):
     """A snapshot."""
 
-    iteration: int
-    mileage_km: float
-    wheels: dict[str, WheelSnapshot]
+    iteration: int = Field(
+        description="Profile update the snapshot follows (0: the new wheels) [-]."
+    )
+    mileage_km: float = Field(description="Mileage at that update [km].")
+    wheels: dict[str, WheelSnapshot] = Field(
+        description="Each wheel's worn profile and cumulative wear, by wheel name."
+    )
+
+
+# ---------------------------------------------------------------- maintenance
+class ReprofilingOptionPublic(BaseModel):
+    """The outcome of re-profiling at one interval (a snapshot of the run)."""
+
+    interval_km: float = Field(description="Distance between two re-profilings [km].")
+    turning_depth_mm: float = Field(
+        description="Radial layer the lathe removes at each re-profiling, wear included [mm]."
+    )
+    diameter_loss_mm: float = Field(description="Diameter lost per cycle, twice the depth [mm].")
+    tread_wear_mm: float = Field(
+        description="Radial wear at the tread datum over one interval (the more worn wheel) [mm]."
+    )
+    reprofilings: int = Field(
+        description="Re-profilings the wheels allow while every interval ends above scrap [-]."
+    )
+    life_km: float = Field(description="Total life, (reprofilings + 1) x interval [km].")
+    cost_per_km: float | None = Field(
+        description="(reprofilings x cost_reprofiling + cost_wheelset) / life_km, in the "
+        "costs' currency per km; null without costs."
+    )
+
+
+class WheelsetPlanPublic(BaseModel):
+    """The re-profiling plan of the wheels turned together."""
+
+    turned_with: list[str] = Field(description="The wheels turned together (a wheelset's two).")
+    up_to_km: float | None = Field(
+        description="First flange limit either wheel reached: the longest interval [km]; null "
+        "when none was reached."
+    )
+    best: ReprofilingOptionPublic = Field(
+        description="Longest life, or lowest cost per km with costs."
+    )
+    options: list[ReprofilingOptionPublic] = Field(description="Every candidate interval.")
+
+
+class MaintenancePublic(BaseModel):
+    """Re-profiling analysis of a run (Braghin et al. 2006, sec. 6.1)."""
+
+    simulation_id: str = Field(description="The simulation.")
+    new_diameter_mm: float = Field(description="New wheel diameter at the tread datum [mm].")
+    scrap_diameter_mm: float = Field(description="Scrap (minimum in service) diameter [mm].")
+    allowance_mm: float = Field(description="Extra radial cut per re-profiling [mm].")
+    limits_km: dict[str, dict[str, float | None]] = Field(
+        description="Per wheel, the mileage at which it reached each limit (sd_min, qr_min, "
+        "sh_max, diameter_difference when set), interpolated; null: not reached [km]."
+    )
+    wheels: dict[str, WheelsetPlanPublic] = Field(
+        description="Per wheel, its wheelset's plan (the same for both wheels)."
+    )
+    assumptions: str = Field(description="What the plan assumes.")
 
 
 # ---------------------------------------------------------------- studies
@@ -268,7 +347,11 @@ class StudyCreate(_In):
 
     name: str = Field(min_length=1, max_length=200, description="Label.")
     base: SimulationSpec = Field(description="The base SPEC.")
-    variations: list[Variation] = Field(min_length=1, max_length=20)
+    variations: list[Variation] = Field(
+        min_length=1,
+        max_length=20,
+        description="Parameters to vary, each over its values (one job per value and seed).",
+    )
     include_base: bool = Field(default=True, description="Also run the base SPEC.")
     seeds: list[Annotated[StrictInteger, Field(ge=0, le=2**32 - 1)]] | None = Field(
         default=None,
@@ -292,10 +375,12 @@ class StudyCreate(_In):
 class StudyVariantPublic(BaseModel):
     """One variant of a study and its life to each limit."""
 
-    simulation_id: str
-    variant: dict[str, Any]
-    status: JobStatus
-    finish_reason: str | None
+    simulation_id: str = Field(description="The variant's job.")
+    variant: dict[str, Any] = Field(
+        description="Its changes to the base SPEC ({path: value}); {} for the base."
+    )
+    status: JobStatus = Field(description="The job's status.")
+    finish_reason: str | None = Field(description="The stop rule that ended it, or null.")
     mileage_km: float = Field(description="Mileage reached [km].")
     life_km: dict[str, float | None] = Field(
         description="Mileage at which the first wheel reached each limit (sd_min, qr_min, "
@@ -317,9 +402,9 @@ class LifeSpreadPublic(BaseModel):
 class SpreadRunNotCountedPublic(BaseModel):
     """A replicate left out of a spread: still queued or running, failed or cancelled."""
 
-    simulation_id: str
+    simulation_id: str = Field(description="The job.")
     seed: int = Field(description="Its irregularity seed.")
-    status: JobStatus
+    status: JobStatus = Field(description="Its status (queued, running, failed or cancelled).")
     finish_reason: str | None = Field(
         description="Why it ended ('cancelled'); null while it runs, and for a failed run, "
         "whose error the job itself gives (GET /api/v1/simulations/{simulation_id})."
@@ -348,10 +433,12 @@ class StudySpreadPublic(BaseModel):
 class StudyPublic(BaseModel):
     """A study and its comparison table."""
 
-    id: str
-    name: str
-    created_at: dt.datetime
-    variants: list[StudyVariantPublic]
+    id: str = Field(description="Study id (std_...).")
+    name: str = Field(description="Label.")
+    created_at: dt.datetime = Field(description="When it was created (UTC).")
+    variants: list[StudyVariantPublic] = Field(
+        description="One row per job: variant, status and life to each limit."
+    )
     spread: list[StudySpreadPublic] = Field(
         default_factory=list,
         description="Per variant (its jobs grouped by their changes other than the seed), "
@@ -363,9 +450,13 @@ class StudyPublic(BaseModel):
 class Health(BaseModel):
     """Liveness or readiness."""
 
-    status: Literal["ok", "unavailable"]
-    mode: Literal["embedded", "celery"]
-    version: str
+    status: Literal["ok", "unavailable"] = Field(
+        description="ok, or unavailable when a dependency is down."
+    )
+    mode: Literal["embedded", "celery"] = Field(
+        description="embedded (SQLite, local dispatcher) or celery (broker and workers)."
+    )
+    version: str = Field(description="ProfCon version.")
     checks: dict[str, str] = Field(
         default_factory=dict,
         description="State of each dependency: 'ok', 'unreachable: <error type>', or the "

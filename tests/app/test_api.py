@@ -564,3 +564,23 @@ def test_health_ready_metrics(api: Api) -> None:
     assert 'profcon_jobs{status="queued"} 1.0' in text
     assert "profcon_queue_depth 1.0" in text
     assert "profcon_http_request_duration_seconds_bucket" in text
+
+
+def test_every_field_of_the_api_documents_itself(api: Api) -> None:
+    # the brief: every field documents its unit; a field without a description has none
+    schemas = api.client.get("/openapi.json").json()["components"]["schemas"]
+    bare = [
+        f"{name}.{field}"
+        for name, schema in schemas.items()
+        for field, spec in schema.get("properties", {}).items()
+        if not spec.get("description")
+    ]
+    assert bare == []
+    maintenance = api.client.get("/openapi.json").json()["paths"][
+        "/api/v1/simulations/{simulation_id}/maintenance"
+    ]["get"]["responses"]["200"]["content"]["application/json"]["schema"]
+    assert maintenance == {"$ref": "#/components/schemas/MaintenancePublic"}
+    assert (
+        "[mm]"
+        in schemas["ReprofilingOptionPublic"]["properties"]["turning_depth_mm"]["description"]
+    )

@@ -28,7 +28,14 @@ from app.services import library
 
 router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
-PageSize = Annotated[int | None, Query(ge=1, le=10000, description="Items per page (max 1000).")]
+PageSize = Annotated[
+    int | None,
+    Query(
+        ge=1,
+        le=10000,
+        description="Items per page; a size above 1000 gives pages of 1000.",
+    ),
+]
 PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]
 IfMatch = Annotated[str | None, Header(description="ETag the client last read (412 if stale).")]
 ETAG_HEADER: dict[str, Any] = {
@@ -99,9 +106,12 @@ def upload_profile(
     session: SessionDep,
     owner: OwnerDep,
     file: Annotated[UploadFile, File(description="CSV (y,z), JSON or SIMPACK .prw/.prr text.")],
-    name: Annotated[str, Form(min_length=1, max_length=200)],
-    kind: Annotated[Literal["wheel", "rail"], Form()],
-    format: Annotated[Literal["csv", "json", "simpack"] | None, Form()] = None,
+    name: Annotated[str, Form(min_length=1, max_length=200, description="Label.")],
+    kind: Annotated[Literal["wheel", "rail"], Form(description="Wheel or rail profile.")],
+    format: Annotated[
+        Literal["csv", "json", "simpack"] | None,
+        Form(description="File format; null: from the file name's extension."),
+    ] = None,
 ) -> Response:
     """Upload a profile file; it is parsed in memory, never executed or stored as a file."""
     content = file.file.read()

@@ -21,6 +21,7 @@ from app.problems import validation
 from app.schemas import (
     History,
     JobStatus,
+    MaintenancePublic,
     Page,
     SimulationExtend,
     SimulationPublic,
@@ -35,7 +36,14 @@ from app.spec import SimulationSpec
 
 router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
-PageSize = Annotated[int | None, Query(ge=1, le=10000, description="Items per page (max 1000).")]
+PageSize = Annotated[
+    int | None,
+    Query(
+        ge=1,
+        le=10000,
+        description="Items per page; a size above 1000 gives pages of 1000.",
+    ),
+]
 PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]
 SimId = Annotated[str, Path(max_length=40, description="Simulation id.")]
 RETRY: dict[str, Any] = {
@@ -299,6 +307,7 @@ def get_plot(simulation_id: SimId, name: str, session: SessionDep, owner: OwnerD
 @router.get(
     "/simulations/{simulation_id}/maintenance",
     tags=["simulations"],
+    response_model=MaintenancePublic,
     responses=problems(404, 409, *STANDARD),
 )
 def get_maintenance(
@@ -332,11 +341,21 @@ def get_maintenance(
     ] = 0.0,
     cost_reprofiling: Annotated[
         float | None,
-        Query(ge=0.0, allow_inf_nan=False, description="Cost of one re-profiling (any currency)."),
+        Query(
+            ge=0.0,
+            le=1e12,
+            allow_inf_nan=False,
+            description="Cost of one re-profiling (any currency).",
+        ),
     ] = None,
     cost_wheelset: Annotated[
         float | None,
-        Query(gt=0.0, allow_inf_nan=False, description="Cost of a new wheelset (same currency)."),
+        Query(
+            gt=0.0,
+            le=1e12,
+            allow_inf_nan=False,
+            description="Cost of a new wheelset (same currency).",
+        ),
     ] = None,
 ) -> dict[str, Any]:
     """Re-profiling analysis: mileage to each flange limit and the best re-profiling interval.

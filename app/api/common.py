@@ -118,11 +118,19 @@ def _json_body(request: Request) -> bool:
 
 
 def not_modified(request: Request, etag: str) -> bool:
-    """Whether ``If-None-Match`` matches ``etag``."""
+    """Whether ``If-None-Match`` matches ``etag`` (weak comparison, RFC 9110 section 13.1.2)."""
     header = request.headers.get("if-none-match")
     if not header:
         return False
-    return header.strip() == "*" or etag in [t.strip() for t in header.split(",")]
+    if header.strip() == "*":
+        return True
+    return _opaque(etag) in [_opaque(tag) for tag in header.split(",")]
+
+
+def _opaque(tag: str) -> str:
+    """Return the entity tag without its weakness indicator ``W/``."""
+    tag = tag.strip()
+    return tag[2:] if tag.startswith("W/") else tag
 
 
 def json_with_etag(

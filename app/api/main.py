@@ -23,7 +23,7 @@ from prometheus_client.registry import Collector
 from sqlalchemy import text
 
 import profcon_core
-from app.api.middleware import BodySizeLimit, RequestMetrics
+from app.api.middleware import BodySizeLimit, HeadAsGet, RequestMetrics
 from app.api.routes import library, simulations
 from app.db.engine import make_engine, make_session_factory
 from app.db.migrate import current_revision, head_revision
@@ -242,4 +242,5 @@ def create_app(
 
     app.add_middleware(RequestMetrics, histogram=latency)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(HeadAsGet)
     return app

@@ -1,4 +1,4 @@
-"""ASGI middleware: request body size limit (413) and request latency metrics."""
+"""ASGI middleware: request body size limit (413), request latency metrics, HEAD as GET."""
 
 from __future__ import annotations
 
@@ -119,3 +119,31 @@ class RequestMetrics:
                 self.histogram.labels(
                     scope.get("method", ""), template, str(status["code"])
                 ).observe(time.perf_counter() - started)
+
+
+class HeadAsGet:
+    """Answer HEAD as GET without the body (RFC 9110 section 9.3.2).
+
+    FastAPI routes GET only, so HEAD on any resource was 405. The GET runs as usual (its
+    status and headers, ``Content-Length`` and ``ETag`` included) and its body is dropped.
+    """
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        """Run a HEAD request as a GET and send no body."""
+        if scope["type"] != "http" or scope.get("method") != "HEAD":
+            await self.app(scope, receive, send)
+            return
+
+        async def headers_only(message: Message) -> None:
+            if message["type"] == "http.response.body":
+                message = {"type": "http.response.body", "body": b"", "more_body": False}
+                if sent["body"]:
+                    return
+                sent["body"] = True
+            await send(message)
+
+        sent = {"body": False}
+        await self.app(dict(scope, method="GET"), receive, headers_only)

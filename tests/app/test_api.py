@@ -584,3 +584,23 @@ def test_every_field_of_the_api_documents_itself(api: Api) -> None:
         "[mm]"
         in schemas["ReprofilingOptionPublic"]["properties"]["turning_depth_mm"]["description"]
     )
+
+
+def test_head_answers_as_get_and_a_weak_tag_matches(api: Api) -> None:
+    # RFC 9110: HEAD is GET without the body (it was 405), and If-None-Match compares weakly
+    # (W/"x" matches "x"; a cache or proxy may weaken a tag)
+    location = api.client.post(
+        "/api/v1/simulations", json=quick_spec(), headers=api.headers()
+    ).headers["location"]
+    get = api.client.get(location, headers=api.headers())
+    head = api.client.head(location, headers=api.headers())
+    assert head.status_code == 200 and head.content == b""
+    assert head.headers["etag"] == get.headers["etag"]
+    assert head.headers["content-length"] == get.headers["content-length"]
+    assert api.client.head("/api/v1/nothing", headers=api.headers()).status_code == 404
+    weak = {**api.headers(), "If-None-Match": f'"other", W/{get.headers["etag"]}'}
+    assert api.client.get(location, headers=weak).status_code == 304
+    assert (
+        api.client.get(location, headers={**api.headers(), "If-None-Match": '"other"'}).status_code
+        == 200
+    )

@@ -117,6 +117,40 @@ def _json_body(request: Request) -> bool:
     )
 
 
+def preferred_type(accept: str | None, offered: tuple[str, ...]) -> str:
+    """Return the type of ``offered`` that an ``Accept`` header prefers (RFC 9110 12.5.1).
+
+    Each offered type takes the quality of the most specific media range that matches it
+    (``type/subtype``, then ``type/*``, then ``*/*``); the highest quality wins, the first
+    offered on a tie, no header or none acceptable (the first is the default).
+    """
+    if not accept:
+        return offered[0]
+    ranges: dict[str, float] = {}
+    for part in accept.split(","):
+        media, *parameters = (piece.strip() for piece in part.split(";"))
+        quality = 1.0
+        for parameter in parameters:
+            name, _, value = parameter.partition("=")
+            if name.strip().lower() == "q":
+                try:
+                    quality = float(value)
+                except ValueError:
+                    quality = 0.0
+        if media:
+            ranges[media.lower()] = quality
+
+    def quality_of(media_type: str) -> float:
+        major = media_type.split("/")[0]
+        for media_range in (media_type, f"{major}/*", "*/*"):
+            if media_range in ranges:
+                return ranges[media_range]
+        return 0.0
+
+    best = max(offered, key=quality_of)  # max keeps the first of equal qualities
+    return best if quality_of(best) > 0.0 else offered[0]
+
+
 def not_modified(request: Request, etag: str) -> bool:
     """Whether ``If-None-Match`` matches ``etag`` (weak comparison, RFC 9110 section 13.1.2)."""
     header = request.headers.get("if-none-match")

@@ -604,3 +604,35 @@ def test_head_answers_as_get_and_a_weak_tag_matches(api: Api) -> None:
         api.client.get(location, headers={**api.headers(), "If-None-Match": '"other"'}).status_code
         == 200
     )
+
+
+@pytest.mark.parametrize(
+    ("accept", "chosen"),
+    [
+        (None, "application/json"),
+        ("text/csv", "text/csv"),
+        ("text/csv;q=0, application/json", "application/json"),  # it gave CSV
+        ("application/json;q=0.5, text/csv", "text/csv"),
+        ("text/*", "text/csv"),
+        ("*/*", "application/json"),
+        ("text/html,application/xhtml+xml,*/*;q=0.8", "application/json"),
+        ("image/png", "application/json"),  # nothing acceptable: the default
+    ],
+)
+def test_the_history_type_follows_the_accept_qualities(accept: str | None, chosen: str) -> None:
+    from app.api.common import preferred_type
+
+    assert preferred_type(accept, ("application/json", "text/csv")) == chosen
+
+
+def test_the_history_varies_on_accept(api: Api) -> None:
+    job = api.client.post("/api/v1/simulations", json=quick_spec(), headers=api.headers()).json()
+    url = f"/api/v1/simulations/{job['id']}/history"
+    for accept, media in (
+        ("text/csv;q=0, application/json", "application/json"),
+        ("text/csv", "text/csv"),
+    ):
+        response = api.client.get(url, headers={**api.headers(), "Accept": accept})
+        assert response.status_code == 200, response.text
+        assert response.headers["content-type"].startswith(media)
+        assert response.headers["vary"] == "Accept"

@@ -14,6 +14,7 @@ from app.api.common import (
     StrictJSONRoute,
     idempotent_create,
     json_with_etag,
+    preferred_type,
     problems,
 )
 from app.api.deps import DispatcherDep, OwnerDep, SessionDep, SettingsDep
@@ -245,13 +246,17 @@ def get_history(
 ) -> Response:
     """Read the history: per iteration and wheel Sd/Sh/qR, conicity, depth, mass per regime."""
     data = simulations.history(session, owner, simulation_id)
-    if "text/csv" in request.headers.get("accept", ""):
+    accept = request.headers.get("accept")
+    if preferred_type(accept, ("application/json", "text/csv")) == "text/csv":
         return Response(
             simulations.history_csv(data),
             media_type="text/csv",
-            headers={"Content-Disposition": f'attachment; filename="{simulation_id}-history.csv"'},
+            headers={
+                "Content-Disposition": f'attachment; filename="{simulation_id}-history.csv"',
+                "Vary": "Accept",
+            },
         )
-    return JSONResponse(data.model_dump(mode="json"))
+    return JSONResponse(data.model_dump(mode="json"), headers={"Vary": "Accept"})
 
 
 @router.get(

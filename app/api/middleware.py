@@ -67,18 +67,25 @@ class BodySizeLimit:
                     return
         received = 0
         started = False
+        exceeded = False  # the app may catch _TooLarge (FastAPI's form parser answers 400)
 
         async def counting_receive() -> Message:
-            nonlocal received
+            nonlocal received, exceeded
             message = await receive()
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
                 if received > self.max_bytes:
+                    exceeded = True
                     raise _TooLarge
             return message
 
         async def tracking_send(message: Message) -> None:
             nonlocal started
+            if exceeded:  # whatever the app made of the cut-off body: the answer is 413
+                if not started:
+                    started = True
+                    await _send_413(send, self.max_bytes, path)
+                return
             if message["type"] == "http.response.start":
                 started = True
             await send(message)

@@ -194,6 +194,31 @@ def test_oversize_body_is_413(api: Api) -> None:
     _problem(response, 413)
 
 
+def test_oversize_chunked_upload_is_413(api: Api) -> None:
+    # without a Content-Length the limit is met while the form is parsed, and FastAPI's form
+    # parser turned the cut-off body into 400 "There was an error parsing the body"
+    boundary = "profconboundary"
+    head = (
+        f'--{boundary}\r\nContent-Disposition: form-data; name="name"\r\n\r\nx\r\n'
+        f'--{boundary}\r\nContent-Disposition: form-data; name="kind"\r\n\r\nwheel\r\n'
+        f'--{boundary}\r\nContent-Disposition: form-data; name="file"; '
+        'filename="big.csv"\r\nContent-Type: text/csv\r\n\r\n'
+    ).encode()
+
+    def chunks() -> Any:  # a generator: sent chunked, with no Content-Length
+        yield head
+        for _ in range(9 * 16):
+            yield b"1.0,2.0\n" * 8192
+        yield f"\r\n--{boundary}--\r\n".encode()
+
+    response = api.client.post(
+        "/api/v1/profiles:upload",
+        content=chunks(),
+        headers={**api.headers(), "Content-Type": f"multipart/form-data; boundary={boundary}"},
+    )
+    _problem(response, 413)
+
+
 def test_unknown_route_and_method_are_problems(api: Api) -> None:
     _problem(api.client.get("/api/v1/nothing", headers=api.headers()), 404)
     _problem(api.client.delete("/api/v1/simulations", headers=api.headers()), 405)

@@ -6,6 +6,7 @@ import base64
 import hashlib
 import json
 import secrets
+import threading
 import time
 from typing import Any
 
@@ -19,12 +20,26 @@ DEFAULT_PAGE_SIZE = 50
 MAX_PAGE_SIZE = 1000
 
 
-def new_id(prefix: str) -> str:
-    """Return a new id: ``prefix_`` + 12 hex digits of milliseconds + 10 random hex digits.
+_LAST_ID = [0, 0]  # milliseconds and the 40-bit counter of the last id this process made
+_ID_LOCK = threading.Lock()
 
-    Ids of one kind sort in creation order, which makes cursor pages stable.
+
+def new_id(prefix: str) -> str:
+    """Return a new id: ``prefix_`` + 12 hex digits of milliseconds + 10 hex digits.
+
+    Ids of one kind sort in creation order, which makes cursor pages stable. The last ten
+    digits start at random in each millisecond and count up within it (as a monotonic ULID
+    does), so the jobs a study creates in one millisecond list in the order of its variants;
+    a clock that steps back keeps counting on from the last id.
     """
-    return f"{prefix}_{int(time.time() * 1000):012x}{secrets.token_hex(5)}"
+    with _ID_LOCK:
+        now_ms = int(time.time() * 1000)
+        if now_ms > _LAST_ID[0]:
+            counter = secrets.randbits(39)  # half the range: room to count up in the millisecond
+        else:
+            now_ms, counter = _LAST_ID[0], _LAST_ID[1] + 1
+        _LAST_ID[:] = [now_ms, counter]
+    return f"{prefix}_{now_ms:012x}{counter:010x}"
 
 
 def content_hash(obj: Any) -> str:

@@ -661,3 +661,13 @@ def test_the_history_varies_on_accept(api: Api) -> None:
         assert response.status_code == 200, response.text
         assert response.headers["content-type"].startswith(media)
         assert response.headers["vary"] == "Accept"
+
+
+def test_ids_sort_in_creation_order_within_a_millisecond() -> None:
+    # cursor pages go by id; ids made in one millisecond had random tails, so a study's jobs
+    # (created in one go) could list out of order
+    from app.services.common import new_id
+
+    ids = [new_id("sim") for _ in range(2000)]  # many fall in one millisecond
+    assert ids == sorted(ids) and len(set(ids)) == len(ids)
+    assert all(len(i) == len("sim_") + 22 for i in ids)

@@ -51,7 +51,7 @@ API = "/api/v1"
 def public(row: Simulation) -> SimulationPublic:
     """Return the status monitor of a job."""
     base = f"{API}/simulations/{row.id}"
-    links = {"self": base, "cancel": f"{base}:cancel"}
+    links = {"self": base, "cancel": f"{base}:cancel", "spec": f"{base}/spec"}
     if row.iteration > 0:
         links.update(
             history=f"{base}/history",

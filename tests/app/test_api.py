@@ -671,3 +671,16 @@ def test_ids_sort_in_creation_order_within_a_millisecond() -> None:
     ids = [new_id("sim") for _ in range(2000)]  # many fall in one millisecond
     assert ids == sorted(ids) and len(set(ids)) == len(ids)
     assert all(len(i) == len("sim_") + 22 for i in ids)
+
+
+def test_a_job_gives_back_the_spec_it_runs(api: Api) -> None:
+    job = api.client.post("/api/v1/simulations", json=quick_spec(seed=3), headers=api.headers())
+    url = job.json()["links"]["spec"]
+    spec = api.client.get(url, headers=api.headers())
+    assert spec.status_code == 200 and spec.json()["seed"] == 3 and "etag" in spec.headers
+    sections = spec.json()["mission"]["track"]["sections"]  # with the defaults filled in
+    given = quick_spec()["mission"]["track"]["sections"]
+    assert [{k: s[k] for k in g} for s, g in zip(sections, given, strict=True)] == given
+    _problem(api.client.get(url, headers=api.headers(api.key_b)), 404)
+    again = api.client.post("/api/v1/simulations", json=spec.json(), headers=api.headers())
+    assert again.status_code == 202, again.text  # submitted again: the same job

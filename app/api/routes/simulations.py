@@ -169,6 +169,23 @@ def get_simulation(
     return json_with_etag(request, body, etag_of(body), **_retry_after(job))
 
 
+@router.get(
+    "/simulations/{simulation_id}/spec",
+    tags=["simulations"],
+    response_model=SimulationSpec,
+    responses=problems(404, *STANDARD),
+)
+def get_simulation_spec(
+    request: Request, simulation_id: SimId, session: SessionDep, owner: OwnerDep
+) -> Response:
+    """Read the SPEC the job runs: as submitted, stored ids resolved to their definitions.
+
+    After an extension it carries the new stop rules. Submitted again, it runs the same job.
+    """
+    spec = simulations.spec_of(session, owner, simulation_id)
+    return json_with_etag(request, spec, etag_of(spec))
+
+
 @router.post(
     "/simulations/{simulation_id}:cancel",
     tags=["simulations"],

@@ -39,6 +39,9 @@ services:
   worker:
     <<: *profcon
     command: ["profcon", "worker", "--concurrency", "1"]
+    depends_on:  # the schema first (migrate waits for postgres and redis)
+      migrate:
+        condition: service_completed_successfully
     healthcheck:
       disable: true
     deploy:

@@ -8,9 +8,9 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Coroutine
 from email.message import Message
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import Request, Response
+from fastapi import Query, Request, Response
 from fastapi.responses import JSONResponse
 from fastapi.routing import APIRoute
 from pydantic import BaseModel
@@ -22,6 +22,17 @@ from app.json_text import RepeatedKeyError, loads_strict
 from app.problems import ProblemError, validation
 from app.schemas import Problem
 from app.services.common import content_hash, remember_response, stored_response
+
+# the query parameters of every listing
+PageSize = Annotated[
+    int | None,
+    Query(
+        ge=1,
+        le=10000,
+        description="Items per page; a size above 1000 gives pages of 1000.",
+    ),
+]
+PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]
 
 
 def problems(*codes: int) -> dict[int | str, dict[str, Any]]:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, File, Form, Header, Query, Request, Response, UploadFile
+from fastapi import APIRouter, File, Form, Header, Request, Response, UploadFile
 
 from app.api.common import (
     STANDARD,
+    PageSize,
+    PageToken,
     StrictJSONRoute,
     idempotent_create,
     json_with_etag,
@@ -28,15 +30,6 @@ from app.services import library
 
 router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
-PageSize = Annotated[
-    int | None,
-    Query(
-        ge=1,
-        le=10000,
-        description="Items per page; a size above 1000 gives pages of 1000.",
-    ),
-]
-PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]
 IfMatch = Annotated[str | None, Header(description="ETag the client last read (412 if stale).")]
 ETAG_HEADER: dict[str, Any] = {
     "ETag": {"description": "Strong ETag of the representation.", "schema": {"type": "string"}}

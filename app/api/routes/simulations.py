@@ -11,6 +11,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.api.common import (
     STANDARD,
+    PageSize,
+    PageToken,
     StrictJSONRoute,
     idempotent_create,
     json_with_etag,
@@ -37,15 +39,6 @@ from app.spec import SimulationSpec
 
 router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
-PageSize = Annotated[
-    int | None,
-    Query(
-        ge=1,
-        le=10000,
-        description="Items per page; a size above 1000 gives pages of 1000.",
-    ),
-]
-PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from the last page.")]
 SimId = Annotated[str, Path(max_length=40, description="Simulation id.")]
 RETRY: dict[str, Any] = {
     "Retry-After": {

@@ -433,22 +433,7 @@ def create_study(
     if body.include_base:
         variants.append(({}, body.base, None))
     for i, variation in enumerate(body.variations):
-        seen: dict[str, int] = {}
         for j, value in enumerate(variation.values):
-            canonical = json.dumps(value, sort_keys=True)
-            if canonical in seen:  # the same run twice would count as two in the spread
-                raise validation(
-                    f"variations.{i}.values.{j}",
-                    f"{variation.path} = {value!r} is given already (values.{seen[canonical]}): "
-                    "give each value once",
-                )
-            seen[canonical] = j
-            if variation.path == "seed" and body.include_base and value == body.base.seed:
-                raise validation(
-                    f"variations.{i}.values.{j}",
-                    f"seed {value!r} is the base's: the base runs it already (its spread would "
-                    "count the one run twice); leave it out, or set include_base false",
-                )
             try:
                 # a field the base leaves out at its default is added; the schema, checked
                 # once here, refuses a misspelt one
@@ -460,6 +445,7 @@ def create_study(
                     f"{variation.path} = {value!r} gives an invalid SPEC: {_short(error)}",
                 ) from error
             variants.append(({variation.path: value}, spec, f"variations.{i}.values.{j}"))
+    _refuse_repeated_runs(variants)
     if body.seeds is not None:
         variants = [
             ({**variant, "seed": seed}, spec.model_copy(update={"seed": seed}), where)
@@ -499,6 +485,31 @@ def create_study(
         ids.append(row.id)
     session.flush()
     return study_public(session, owner_id, study.id), ids
+
+
+def _refuse_repeated_runs(
+    variants: list[tuple[dict[str, Any], SimulationSpec, str | None]],
+) -> None:
+    """Refuse two variants with one SPEC: the same run, which a spread would count twice.
+
+    A value given twice, the base's own seed varied beside the base, or two variations that
+    land on one SPEC (422 naming the later value). The seeds of ``StudyCreate.seeds`` are
+    distinct, so the check before they fan out is enough.
+    """
+    seen: dict[str, str | None] = {}
+    for changes, spec, where in variants:
+        canonical = json.dumps(spec.model_dump(mode="json"), sort_keys=True)
+        if canonical in seen:
+            earlier = seen[canonical]
+            named = "the base (include_base)" if earlier is None else earlier
+            path, value = next(iter(changes.items()))
+            raise validation(
+                where or "base",
+                f"{path} = {value!r} gives the same SPEC as {named}: the same run twice, "
+                "which the spread would count as two; give each run once (or set "
+                "include_base false)",
+            )
+        seen[canonical] = where
 
 
 def _short(error: BaseException) -> str:

@@ -481,21 +481,27 @@ def test_study_fans_out_one_job_per_variant(api: Api) -> None:
 def test_a_study_refuses_a_run_it_would_count_twice(api: Api) -> None:
     # a value given twice, or the base's own seed beside the base, queued the same SPEC twice
     # and the spread counted it as two replicates (seeds [1, 1, 2])
+    seed_2 = {"path": "seed", "values": [2]}
+    threshold = {"path": "update.threshold_mm", "values": [0.2]}
     cases = [
-        ({"path": "seed", "values": [1, 2]}, {}, "variations.0.values.0", "the base's"),
-        ({"path": "seed", "values": [2, 3, 2]}, {}, "variations.0.values.2", "given already"),
+        ([{"path": "seed", "values": [1, 2]}], {}, "variations.0.values.0", "the base"),
+        ([{"path": "seed", "values": [2, 3, 2]}], {}, "variations.0.values.2", "values.0"),
         (
-            {"path": "update.threshold_mm", "values": [0.2, 0.2]},
+            [{"path": "update.threshold_mm", "values": [0.2, 0.2]}],
             {"seeds": [1]},
             "variations.0.values.1",
-            "given already",
+            "values.0",
         ),
+        # across variations too (the same seed twice without the base; one threshold twice)
+        ([seed_2, seed_2], {"include_base": False}, "variations.1.values.0", "variations.0"),
+        ([threshold, threshold], {"seeds": [1]}, "variations.1.values.0", "variations.0"),
     ]
-    for variation, extra, field, says in cases:
-        body = {"name": "s", "base": quick_spec(seed=1), "variations": [variation], **extra}
+    for variations, extra, field, says in cases:
+        body = {"name": "s", "base": quick_spec(seed=1), "variations": variations, **extra}
         response = api.client.post("/api/v1/studies", json=body, headers=api.headers())
         problem = _problem(response, 422)
-        assert problem["errors"][0]["field"] == field and says in problem["detail"]
+        assert problem["errors"][0]["field"] == field, problem
+        assert says in problem["detail"] and "same SPEC" in problem["detail"]
     # without the base, its seed is one run like the others
     body = {
         "name": "s",

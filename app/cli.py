@@ -15,6 +15,7 @@ from typing import Annotated, Any
 import typer
 
 import profcon_core
+from profcon_core.lifecycle.maintenance import DEFAULT_SCRAP_DIAMETER_MM, MAX_COST
 
 cli = typer.Typer(
     name="profcon",
@@ -102,21 +103,23 @@ def maintenance(
     scrap_diameter_mm: Annotated[
         float,
         typer.Option(min=300.0, max=1500.0, help="Scrap (minimum in service) diameter [mm]."),
-    ] = 850.0,
+    ] = DEFAULT_SCRAP_DIAMETER_MM,
     allowance_mm: Annotated[
         float, typer.Option(min=0.0, max=20.0, help="Extra radial cut per re-profiling [mm].")
     ] = 0.0,
     cost_reprofiling: Annotated[
-        float | None, typer.Option(min=0.0, help="Cost of one re-profiling (any currency).")
+        float | None,
+        typer.Option(min=0.0, max=MAX_COST, help="Cost of one re-profiling (any currency)."),
     ] = None,
     cost_wheelset: Annotated[
-        float | None, typer.Option(help="Cost of a new wheelset (same currency), > 0.")
+        float | None,
+        typer.Option(max=MAX_COST, help="Cost of a new wheelset (same currency), > 0."),
     ] = None,
 ) -> None:
     """Plan re-profiling from a run: the best interval per wheelset, maintenance.json.
 
     Each wheelset's two wheels are turned together to the deeper cut, at an interval no longer
-    than the run's first flange limit, as often as the wheels stay above the scrap diameter
+    than the run's first limit, as often as the wheels stay above the scrap diameter
     (Braghin et al. 2006, sec. 6.1). The longest life wins, or with both costs the lowest
     cost per km.
     """

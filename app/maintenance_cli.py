@@ -19,9 +19,6 @@ import typer
 
 from app.simulate_cli import SpecFileError, _read_checkpoint
 
-SCRAP_DIAMETER_MM = 850.0
-"""Default scrap (minimum in service) diameter at the tread datum, as the service's. [mm]"""
-
 
 def _snapshot_points(path: Path) -> dict[str, np.ndarray]:
     """Return each wheel's worn points of a ``profiles/iteration_NNN.csv``. [mm]"""
@@ -60,7 +57,7 @@ def plan(
     """
     from profcon_core.lifecycle import runner
     from profcon_core.lifecycle.documents import record_from_document, stop_rules_from_spec
-    from profcon_core.lifecycle.maintenance import PLAN_ASSUMPTIONS, plan_document, plan_wheelsets
+    from profcon_core.lifecycle.maintenance import maintenance_document, plan_wheelsets
 
     if (cost_reprofiling is None) != (cost_wheelset is None):
         raise SpecFileError("give both --cost-reprofiling and --cost-wheelset, or neither")
@@ -101,16 +98,15 @@ def plan(
         )
     except ValueError as error:
         raise SpecFileError(f"{out_dir}: cannot plan re-profiling: {error}") from error
-    return {
-        "new_diameter_mm": new_diameter_mm,
-        "scrap_diameter_mm": scrap_diameter_mm,
-        "allowance_mm": allowance_mm,
-        "cost_reprofiling": cost_reprofiling,
-        "cost_wheelset": cost_wheelset,
-        "limits_km": limits,
-        "wheels": {wheel: plan_document(p) for wheel, p in plans.items()},
-        "assumptions": PLAN_ASSUMPTIONS,
-    }
+    return maintenance_document(
+        limits,
+        plans,
+        new_diameter_mm=new_diameter_mm,
+        scrap_diameter_mm=scrap_diameter_mm,
+        allowance_mm=allowance_mm,
+        cost_reprofiling=cost_reprofiling,
+        cost_wheelset=cost_wheelset,
+    )
 
 
 def run_command(
@@ -136,7 +132,8 @@ def run_command(
         typer.echo(f"profcon maintenance: {error}", err=True)
         raise typer.Exit(code=2) from error
     path = out_dir / "maintenance.json"
-    path.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    # strict JSON: the costs are bounded (MAX_COST), so no figure can be infinite
+    path.write_text(json.dumps(document, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     typer.echo(
         f"re-profiling from {document['new_diameter_mm']:g} mm to scrap at "
         f"{document['scrap_diameter_mm']:g} mm; the plan of each wheelset in {path}"
@@ -149,11 +146,14 @@ def run_command(
         told.add(group)
         best = entry["best"]
         limit = entry["up_to_km"]
+        if best is None:
+            typer.echo(f"  {' + '.join(group)}: no plan: {entry['reason']}")
+            continue
         cost = best["cost_per_km"]
         typer.echo(
             f"  {' + '.join(group)}: every {best['interval_km']:,.0f} km, "
             f"{best['turning_depth_mm']:.3f} mm cut, {best['reprofilings']} re-profilings, "
             f"life {best['life_km']:,.0f} km"
             + (f", {cost:.4g} per km" if cost is not None and math.isfinite(cost) else "")
-            + (f" (first flange limit at {limit:,.0f} km)" if limit is not None else "")
+            + (f" (first limit at {limit:,.0f} km)" if limit is not None else "")
         )

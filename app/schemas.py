@@ -295,13 +295,18 @@ class WheelsetPlanPublic(BaseModel):
 
     turned_with: list[str] = Field(description="The wheels turned together (a wheelset's two).")
     up_to_km: float | None = Field(
-        description="First flange limit either wheel reached: the longest interval [km]; null "
-        "when none was reached."
+        description="First limit either wheel reached (a flange limit, or the diameter "
+        "difference when the SPEC sets one): the longest interval [km]; null when none was."
     )
-    best: ReprofilingOptionPublic = Field(
-        description="Longest life, or lowest cost per km with costs."
+    best: ReprofilingOptionPublic | None = Field(
+        description="Longest life, or lowest cost per km with costs; null when the run gives "
+        "no interval (see reason)."
     )
     options: list[ReprofilingOptionPublic] = Field(description="Every candidate interval.")
+    reason: str | None = Field(
+        description="Why there is no plan (no snapshot with wear before the first limit); "
+        "null when there is one."
+    )
 
 
 class MaintenancePublic(BaseModel):
@@ -311,6 +316,8 @@ class MaintenancePublic(BaseModel):
     new_diameter_mm: float = Field(description="New wheel diameter at the tread datum [mm].")
     scrap_diameter_mm: float = Field(description="Scrap (minimum in service) diameter [mm].")
     allowance_mm: float = Field(description="Extra radial cut per re-profiling [mm].")
+    cost_reprofiling: float | None = Field(description="Cost of one re-profiling, if given.")
+    cost_wheelset: float | None = Field(description="Cost of a new wheelset, if given.")
     limits_km: dict[str, dict[str, float | None]] = Field(
         description="Per wheel, the mileage at which it reached each limit (sd_min, qr_min, "
         "sh_max, diameter_difference when set), interpolated; null: not reached [km]."

@@ -36,17 +36,13 @@ def maintenance(
     """Limit mileages per wheel and the best re-profiling interval per wheelset.
 
     The two wheels of a wheelset are turned together (one diameter, the deeper cut) and up to
-    the first flange limit of either; both wheels' entries give the wheelset's plan. A wheel
+    the first limit of either; both wheels' entries give the wheelset's plan. A wheel
     without a partner is planned alone. ``new_diameter_mm`` None takes twice the SPEC's
     rolling radius.
     """
     from profcon_core.lifecycle import runner
     from profcon_core.lifecycle.documents import stop_rules_from_spec
-    from profcon_core.lifecycle.maintenance import (
-        PLAN_ASSUMPTIONS,
-        plan_document,
-        plan_wheelsets,
-    )
+    from profcon_core.lifecycle.maintenance import maintenance_document, plan_wheelsets
 
     spec = spec_of(session, owner_id, simulation_id)
     records = history_records(history(session, owner_id, simulation_id))
@@ -81,13 +77,13 @@ def maintenance(
         raise ProblemError(
             422, "Cannot plan re-profiling", str(error), type_="/problems/maintenance"
         ) from error
-    plans = {wheel: plan_document(plan) for wheel, plan in wheel_plans.items()}
-    return {
-        "simulation_id": simulation_id,
-        "new_diameter_mm": new_diameter_mm,
-        "scrap_diameter_mm": scrap_diameter_mm,
-        "allowance_mm": allowance_mm,
-        "limits_km": limits,
-        "wheels": plans,
-        "assumptions": PLAN_ASSUMPTIONS,
-    }
+    document = maintenance_document(
+        limits,
+        wheel_plans,
+        new_diameter_mm=new_diameter_mm,
+        scrap_diameter_mm=scrap_diameter_mm,
+        allowance_mm=allowance_mm,
+        cost_reprofiling=cost_reprofiling,
+        cost_wheelset=cost_wheelset,
+    )
+    return {"simulation_id": simulation_id, **document}

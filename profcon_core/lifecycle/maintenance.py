@@ -213,6 +213,16 @@ def tread_wear_mm(nominal_points_mm: FloatArray, worn_points_mm: FloatArray) -> 
     return float(np.interp(0.0, y_new, z_new) - np.interp(0.0, y_worn, z_worn))
 
 
+DEFAULT_SCRAP_DIAMETER_MM = 850.0
+"""Scrap (minimum in service) diameter at the tread datum when none is given. [mm]"""
+MAX_COST = 1e12
+"""Largest cost of a re-profiling or a wheelset taken (larger ones overflow the cost per km)."""
+
+
+class NoIntervalError(ValueError):
+    """A run gives no interval to compare: no snapshot with wear before the first limit."""
+
+
 @dataclass(frozen=True)
 class ReprofilingOption:
     """The outcome of re-profiling every ``interval_km``.
@@ -292,8 +302,9 @@ def plan_reprofiling(
         given together, the best option is the one with the lowest cost per km, otherwise the
         longest life.
     up_to_km : float, optional
-        The run's first flange limit (:func:`limit_mileages`): an interval longer than it
-        would run the wheel past the limit. [km]
+        The run's first limit (:func:`limit_mileages`: a flange limit, or the diameter
+        difference when the run sets one): an interval longer than it would run the wheel
+        past the limit. [km]
 
     Returns
     -------
@@ -302,8 +313,10 @@ def plan_reprofiling(
 
     Raises
     ------
+    NoIntervalError
+        No candidate interval.
     ValueError
-        Bad diameters, allowance or costs, or no candidate interval.
+        Bad diameters, allowance or costs.
     """
     if not (math.isfinite(new_diameter_mm) and math.isfinite(scrap_diameter_mm)):
         raise ValueError("new_diameter_mm and scrap_diameter_mm must be finite")
@@ -317,12 +330,14 @@ def plan_reprofiling(
     if (cost_reprofiling is None) != (cost_wheelset is None):
         raise ValueError("give both cost_reprofiling and cost_wheelset, or neither")
     if cost_reprofiling is not None and cost_wheelset is not None:
-        if not (math.isfinite(cost_reprofiling) and cost_reprofiling >= 0.0):
-            raise ValueError(f"cost_reprofiling must be finite and >= 0, got {cost_reprofiling!r}")
-        if not (math.isfinite(cost_wheelset) and cost_wheelset > 0.0):
-            raise ValueError(f"cost_wheelset must be finite and > 0, got {cost_wheelset!r}")
-    if up_to_km is not None and not (math.isfinite(up_to_km) and up_to_km > 0.0):
-        raise ValueError(f"up_to_km must be finite and > 0, got {up_to_km!r}")
+        if not 0.0 <= cost_reprofiling <= MAX_COST:  # NaN fails too
+            raise ValueError(
+                f"cost_reprofiling must be in 0..{MAX_COST:g}, got {cost_reprofiling!r}"
+            )
+        if not 0.0 < cost_wheelset <= MAX_COST:
+            raise ValueError(f"cost_wheelset must be in (0, {MAX_COST:g}], got {cost_wheelset!r}")
+    if up_to_km is not None and not (math.isfinite(up_to_km) and up_to_km >= 0.0):
+        raise ValueError(f"the limit mileage must be finite and >= 0, got {up_to_km!r}")
     usable_radius_mm = (new_diameter_mm - scrap_diameter_mm) / 2.0
     options: list[ReprofilingOption] = []
     worn_any = False
@@ -355,9 +370,9 @@ def plan_reprofiling(
         if not worn_any and any(
             0.0 < km and (up_to_km is None or km <= up_to_km) for km, _ in snapshots
         ):
-            raise ValueError("no snapshot has any wear to turn: there is no interval to compare")
-        bound = f" up to the first flange limit at {up_to_km:.0f} km" if up_to_km else ""
-        raise ValueError(f"snapshots must include at least one mileage > 0 km{bound}")
+            raise NoIntervalError("no snapshot has any wear to turn: no interval to compare")
+        bound = f" up to the first limit at {up_to_km:.0f} km" if up_to_km is not None else ""
+        raise NoIntervalError(f"no snapshot at a mileage > 0 km{bound}: no interval to compare")
     if cost_reprofiling is not None:
         best = min(options, key=lambda o: (o.cost_per_km, -o.life_km))
     else:
@@ -374,18 +389,22 @@ class WheelsetPlan:
     turned_with : tuple of str
         The wheels the plan is for.
     up_to_km : float or None
-        The first flange limit either wheel reached in the run: the longest interval allowed
-        (None when none reached one). [km]
+        The first limit either wheel reached (a flange limit, or the diameter difference when
+        the run sets one): the longest interval allowed (None when none reached one). [km]
     options : list of ReprofilingOption
         Every candidate interval (the run's snapshots with wear, up to ``up_to_km``).
-    best : ReprofilingOption
-        The longest life, or the lowest cost per km when costs are given.
+    best : ReprofilingOption or None
+        The longest life, or the lowest cost per km when costs are given; None when the run
+        gives no candidate (``reason`` says why).
+    reason : str or None
+        Why there is no plan, when there is none.
     """
 
     turned_with: tuple[str, ...]
     up_to_km: float | None
     options: list[ReprofilingOption]
-    best: ReprofilingOption
+    best: ReprofilingOption | None
+    reason: str | None = None
 
 
 def plan_wheelsets(
@@ -404,9 +423,10 @@ def plan_wheelsets(
     """Plan the re-profiling of a run's wheels: each wheelset's two turned together.
 
     The two wheels of a wheelset (``<ws>-left``, ``<ws>-right``) are turned to one diameter,
-    so the lathe cuts the deeper of their depths, and before the first flange limit of either
+    so the lathe cuts the deeper of their depths, and before the first limit of either
     (:func:`limit_mileages`); a wheel without a partner is planned alone
-    (:func:`plan_reprofiling` for the rest).
+    (:func:`plan_reprofiling` for the rest). A wheelset the run gives no interval for (it
+    reached a limit before its first snapshot with wear) gets a plan without options.
 
     Parameters
     ----------
@@ -433,7 +453,8 @@ def plan_wheelsets(
     Raises
     ------
     ValueError
-        As :func:`plan_reprofiling`, its message led by the wheels it concerns.
+        Bad diameters, allowance or costs (:func:`plan_reprofiling`), or worn profiles it
+        cannot turn; the message is led by the wheels it concerns.
     """
     limits = limit_mileages(records, initial, stop_rules)
     wheels = sorted(initial)
@@ -461,9 +482,11 @@ def plan_wheelsets(
                 cost_wheelset=cost_wheelset,
                 up_to_km=up_to_km,
             )
+            plan = WheelsetPlan(group, up_to_km, options, best)
+        except NoIntervalError as error:  # this wheelset's alone: the others are planned
+            plan = WheelsetPlan(group, up_to_km, [], None, str(error))
         except ValueError as error:
             raise ValueError(f"{' and '.join(group)}: {error}") from error
-        plan = WheelsetPlan(group, up_to_km, options, best)
         for wheel in group:
             plans[wheel] = plan
     return limits, plans
@@ -471,18 +494,45 @@ def plan_wheelsets(
 
 PLAN_ASSUMPTIONS = (
     "turning restores the nominal profile shape at a smaller radius, both wheels of a "
-    "wheelset to one diameter (the deeper cut); an interval ends before the first flange limit "
-    "of either wheel, and above the scrap diameter at the tread datum; after each re-profiling "
-    "the wheel wears as it did the first time"
+    "wheelset to one diameter (the deeper cut); an interval ends before the first limit of "
+    "either wheel (a flange limit, or the diameter difference when the run sets one), and "
+    "above the scrap diameter at the tread datum; after each re-profiling the wheel wears as "
+    "it did the first time"
 )
 """What a plan of :func:`plan_wheelsets` assumes, in one sentence for its readers."""
 
 
-def plan_document(plan: WheelsetPlan) -> dict[str, Any]:
-    """Return ``plan`` as a JSON document (the service's answer, ``maintenance.json``)."""
+def maintenance_document(
+    limits: Mapping[str, Mapping[str, float | None]],
+    plans: Mapping[str, WheelsetPlan],
+    *,
+    new_diameter_mm: float,
+    scrap_diameter_mm: float,
+    allowance_mm: float,
+    cost_reprofiling: float | None,
+    cost_wheelset: float | None,
+) -> dict[str, Any]:
+    """Return :func:`plan_wheelsets`'s result as a JSON document, with its inputs.
+
+    The service's ``/maintenance`` answer (with the simulation's id) and ``profcon
+    maintenance``'s ``maintenance.json``.
+    """
     return {
-        "turned_with": list(plan.turned_with),
-        "up_to_km": plan.up_to_km,
-        "best": asdict(plan.best),
-        "options": [asdict(option) for option in plan.options],
+        "new_diameter_mm": new_diameter_mm,
+        "scrap_diameter_mm": scrap_diameter_mm,
+        "allowance_mm": allowance_mm,
+        "cost_reprofiling": cost_reprofiling,
+        "cost_wheelset": cost_wheelset,
+        "limits_km": {wheel: dict(values) for wheel, values in limits.items()},
+        "wheels": {
+            wheel: {
+                "turned_with": list(plan.turned_with),
+                "up_to_km": plan.up_to_km,
+                "best": asdict(plan.best) if plan.best is not None else None,
+                "options": [asdict(option) for option in plan.options],
+                "reason": plan.reason,
+            }
+            for wheel, plan in plans.items()
+        },
+        "assumptions": PLAN_ASSUMPTIONS,
     }

@@ -440,3 +440,28 @@ def test_maintenance_offers_no_interval_past_the_first_flange_limit(factory: Any
         assert intervals and max(intervals) <= limit_km
         assert plan["wheels"][wheel]["turned_with"] == [wheel]  # toy wheels have no wheelset
     assert plan["new_diameter_mm"] == 890.0  # etr500-like's 0.445 m rolling radius
+
+
+def test_maintenance_of_a_run_that_hit_a_limit_at_once_answers_with_no_plan(factory: Any) -> None:
+    # Sd 32.2 mm is crossed within the first update: no snapshot lies before it, so there is
+    # no interval to compare. The answer says so per wheel (it was a 422 for the whole run)
+    from app.services.maintenance import maintenance
+
+    job = _add_job(factory, stop={"max_iterations": 10, "sd_min_mm": 32.2})
+    _run_to_end(factory, job)
+    with factory() as session:
+        plan = maintenance(
+            session,
+            "own_1",
+            job,
+            new_diameter_mm=None,
+            scrap_diameter_mm=850.0,
+            allowance_mm=0.0,
+            cost_reprofiling=None,
+            cost_wheelset=None,
+        )
+    for wheel in ("left", "right"):
+        entry = plan["wheels"][wheel]
+        assert entry["best"] is None and entry["options"] == []
+        assert "no interval to compare" in entry["reason"]
+        assert plan["limits_km"][wheel]["sd_min"] is not None

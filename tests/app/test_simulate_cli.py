@@ -472,6 +472,8 @@ def test_maintenance_plans_a_run_per_wheelset(quick_run: Path, tmp_path: Path) -
         (["--cost-reprofiling", "1"], "give both --cost-reprofiling and --cost-wheelset"),
         (["--scrap-diameter-mm", "900"], "new_diameter_mm > scrap_diameter_mm"),
         (["--cost-reprofiling", "1", "--cost-wheelset", "0"], "cost_wheelset must be"),
+        # bounded: 1e308 overflowed the cost per km to inf, written as Infinity (not JSON)
+        (["--cost-reprofiling", "1e308", "--cost-wheelset", "1"], "--cost-reprofiling"),
     ],
 )
 def test_maintenance_refuses_what_it_cannot_plan(

@@ -9,6 +9,7 @@ import pytest
 
 from profcon_core.lifecycle import IterationRecord, StopRules, WheelMetrics, WheelRecord
 from profcon_core.lifecycle.maintenance import (
+    ReprofilingOption,
     first_limit_mileages,
     limit_mileages,
     plan_reprofiling,
@@ -189,7 +190,7 @@ def test_intervals_past_the_first_limit_and_without_wear_are_no_candidates() -> 
         snapshots, nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0, up_to_km=250.0
     )
     assert [o.interval_km for o in options] == [100.0]
-    with pytest.raises(ValueError, match="first flange limit at 80 km"):
+    with pytest.raises(ValueError, match="first limit at 80 km"):
         plan_reprofiling(
             snapshots[2:], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0, up_to_km=80.0
         )
@@ -198,18 +199,26 @@ def test_intervals_past_the_first_limit_and_without_wear_are_no_candidates() -> 
 
 
 def test_the_wheels_of_a_wheelset_are_turned_to_the_deeper_cut() -> None:
+    # left: 0.9 mm down the flank, none on the tread (the datum); right: 0.85 mm everywhere.
+    # One diameter for both: the lathe cuts the deeper (0.9 mm, the left flank) and the
+    # scrap count takes the larger tread wear (0.85 mm, the right): floor((35 - 0.85) / 0.9)
+    # = 37 re-profilings, fewer than either wheel alone allows (38 and 40)
     nominal, _ = _wedge()
-    shallow, deep = nominal.copy(), nominal.copy()
-    shallow[:, 1] -= 0.5
-    deep[:, 1] -= 0.8
-    (pair,), _ = plan_reprofiling(
-        [(100.0, (shallow, deep))], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
-    )
-    (alone,), _ = plan_reprofiling(
-        [(100.0, deep)], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
-    )
-    assert pair == alone
-    assert pair.turning_depth_mm == pytest.approx(0.8)
+    left, right = nominal.copy(), nominal.copy()
+    left[:, 1] -= np.where(left[:, 0] < -2.0, 0.9, 0.0)
+    right[:, 1] -= 0.85
+
+    def plan(worn: np.ndarray | tuple[np.ndarray, np.ndarray]) -> ReprofilingOption:
+        (option,), _ = plan_reprofiling(
+            [(100.0, worn)], nominal, new_diameter_mm=920.0, scrap_diameter_mm=850.0
+        )
+        return option
+
+    pair = plan((left, right))
+    assert pair.turning_depth_mm == pytest.approx(0.9)
+    assert pair.tread_wear_mm == pytest.approx(0.85)
+    assert pair.reprofilings == 37
+    assert (plan(left).reprofilings, plan(right).reprofilings) == (38, 40)
 
 
 @pytest.mark.parametrize(
@@ -310,3 +319,43 @@ def test_a_wheelset_is_planned_to_its_first_wheel_limit_and_deeper_cut() -> None
     spare = plans["spare"]
     assert spare.turned_with == ("spare",) and spare.up_to_km is None
     assert [o.interval_km for o in spare.options] == [100.0, 200.0]
+
+
+def test_a_wheelset_without_an_interval_gets_no_plan_and_the_others_theirs() -> None:
+    # ws1 reaches its Sd limit (22 mm) before its first snapshot with wear: no interval to
+    # compare for it; ws2 is planned as usual (the whole answer failed before)
+    from profcon_core.lifecycle.maintenance import maintenance_document, plan_wheelsets
+
+    nominal, _ = _wedge()
+    worn = nominal.copy()
+    worn[:, 1] -= 0.5
+    names = ("ws1-left", "ws1-right", "ws2-left", "ws2-right")
+    rows = tuple(
+        WheelRecord(name, 20.0 if name.startswith("ws1") else 31.0, 28.0, 10.0, 0.2, 0.5, 0, 0, 0)
+        for name in names
+    )
+    records = [IterationRecord(1, 100.0, 1, rows, 0.0)]
+    new = WheelMetrics(sd_mm=32.5, sh_mm=28.0, qr_mm=10.8, conicity=0.2)
+    limits, plans = plan_wheelsets(
+        records,
+        [(100.0, {name: worn for name in names})],
+        nominal,
+        {name: new for name in names},
+        StopRules(),
+        new_diameter_mm=920.0,
+        scrap_diameter_mm=850.0,
+    )
+    assert plans["ws1-left"].best is None and "first limit at" in str(plans["ws1-left"].reason)
+    assert plans["ws1-left"].up_to_km == pytest.approx(100.0 * 10.5 / 12.5)  # 84 km
+    assert plans["ws2-left"].best is not None and plans["ws2-left"].reason is None
+    document = maintenance_document(
+        limits,
+        plans,
+        new_diameter_mm=920.0,
+        scrap_diameter_mm=850.0,
+        allowance_mm=0.0,
+        cost_reprofiling=None,
+        cost_wheelset=None,
+    )
+    assert document["wheels"]["ws1-right"]["best"] is None
+    assert document["wheels"]["ws2-right"]["best"]["turning_depth_mm"] == pytest.approx(0.5)

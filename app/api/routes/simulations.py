@@ -36,6 +36,7 @@ from app.schemas import (
 from app.services import simulations
 from app.services.common import etag_of
 from app.spec import SimulationSpec
+from profcon_core.lifecycle.maintenance import DEFAULT_SCRAP_DIAMETER_MM, MAX_COST
 
 router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
@@ -344,7 +345,7 @@ def get_maintenance(
         Query(
             gt=300.0, le=1500.0, allow_inf_nan=False, description="Scrap (minimum) diameter [mm]."
         ),
-    ] = 850.0,
+    ] = DEFAULT_SCRAP_DIAMETER_MM,
     allowance_mm: Annotated[
         float,
         Query(
@@ -358,7 +359,7 @@ def get_maintenance(
         float | None,
         Query(
             ge=0.0,
-            le=1e12,
+            le=MAX_COST,
             allow_inf_nan=False,
             description="Cost of one re-profiling (any currency).",
         ),
@@ -367,7 +368,7 @@ def get_maintenance(
         float | None,
         Query(
             gt=0.0,
-            le=1e12,
+            le=MAX_COST,
             allow_inf_nan=False,
             description="Cost of a new wheelset (same currency).",
         ),
@@ -375,7 +376,7 @@ def get_maintenance(
 ) -> dict[str, Any]:
     """Re-profiling analysis: mileage to each flange limit and the best re-profiling interval.
 
-    Per wheelset, every stored snapshot up to the first flange limit of either wheel is a
+    Per wheelset, every stored snapshot up to the first limit of either wheel is a
     candidate interval: the radial depth the lathe must cut to restore the nominal shape on
     both wheels (turned to one diameter), the re-profilings the wheels allow while each
     interval ends above the scrap diameter, and the total life (or the cost per km, when

@@ -315,8 +315,8 @@ def _require_schema(database_url: str) -> None:
         raise typer.Exit(code=2)
     if not revision.endswith("(head)"):
         typer.echo(
-            f"profcon: warning: the database is at {revision}, not the head: run 'profcon db "
-            "upgrade' (/readyz answers 503 until then)",
+            f"profcon: warning: the database is at {revision}, not this version's head: run "
+            "'profcon db upgrade' if it is older (/readyz answers 503 until the two agree)",
             err=True,
         )
 

@@ -81,6 +81,8 @@ class StrictJSONRoute(APIRoute):
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         """Return FastAPI's handler behind the repeated-key check."""
         handler = super().get_route_handler()
+        if self.body_field is None:  # a route without a body: FastAPI ignores one sent
+            return handler
 
         async def strict(request: Request) -> Response:
             # the request keeps the body it read, for FastAPI to parse again

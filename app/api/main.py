@@ -240,7 +240,8 @@ def create_app(
         """Prometheus metrics: request latency, jobs by status, queue depth, iteration time."""
         return Response(generate_latest(registry), media_type=CONTENT_TYPE_LATEST)
 
-    app.add_middleware(RequestMetrics, histogram=latency)
+    # the outermost last: the metrics see the 413 the size limit answers
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(RequestMetrics, histogram=latency)
     app.add_middleware(HeadAsGet)
     return app

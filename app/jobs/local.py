@@ -192,12 +192,13 @@ class LocalDispatcher:
             self._pool.shutdown(wait=True, cancel_futures=True)
         self._engine.dispose()
 
-    def _done(self, job_id: str, future: Future[str]) -> None:
+    def _done(self, job_id: str, pool: Executor | None, future: Future[str]) -> None:
         try:
             outcome = future.result()
         except BrokenExecutor:  # the process died: the lease expires, the job is claimed again
             log.error("the pool process running job %s died", job_id)
-            self._broken.set()
+            if pool is self._pool:  # not a late word from a pool replaced already
+                self._broken.set()
             outcome = "lost"
         except Exception:  # the lease expires and the job is claimed again (attempt cap)
             log.exception("iteration of job %s raised", job_id)
@@ -229,7 +230,7 @@ class LocalDispatcher:
 
             future = self._pool.submit(one_iteration)
         self._in_flight[job_id] = future
-        future.add_done_callback(functools.partial(self._done, job_id))
+        future.add_done_callback(functools.partial(self._done, job_id, self._pool))
 
     def _loop(self) -> None:
         while not self._stop.is_set():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import json
+import os
 import secrets
 import threading
 import time
@@ -22,6 +23,15 @@ MAX_PAGE_SIZE = 1000
 
 _LAST_ID = [0, 0]  # milliseconds and the 40-bit counter of the last id this process made
 _ID_LOCK = threading.Lock()
+
+
+def _forget_last_id() -> None:
+    # a forked child (a Celery pool process) must not count on from its parent's last id:
+    # two children would make the same one in that millisecond
+    _LAST_ID[:] = [0, 0]
+
+
+os.register_at_fork(after_in_child=_forget_last_id)
 
 
 def new_id(prefix: str) -> str:

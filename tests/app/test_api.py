@@ -690,3 +690,71 @@ def test_a_job_gives_back_the_spec_it_runs(api: Api) -> None:
     _problem(api.client.get(url, headers=api.headers(api.key_b)), 404)
     again = api.client.post("/api/v1/simulations", json=spec.json(), headers=api.headers())
     assert again.status_code == 202, again.text  # submitted again: the same job
+    # a stored track is given back as its definition; an extension's rules are in it
+    track = api.client.post(
+        "/api/v1/tracks", json={"name": "t", "sections": QUICK_TRACK}, headers=api.headers()
+    ).json()
+    stored = quick_spec()
+    stored["mission"]["track"] = {"id": track["id"]}
+    job = api.client.post("/api/v1/simulations", json=stored, headers=api.headers()).json()
+    resolved = api.client.get(job["links"]["spec"], headers=api.headers()).json()
+    assert "id" not in resolved["mission"]["track"]
+    assert len(resolved["mission"]["track"]["sections"]) == len(QUICK_TRACK)
+    _finish(api, job["id"])
+    extend = f"/api/v1/simulations/{job['id']}:extend"
+    more = api.client.post(extend, json={"stop": {"max_iterations": 9}}, headers=api.headers())
+    assert more.status_code == 202, more.text
+    extended = api.client.get(job["links"]["spec"], headers=api.headers()).json()
+    assert extended["stop"]["max_iterations"] == 9
+
+
+def test_a_route_without_a_body_ignores_one_and_metrics_count_the_413(api: Api) -> None:
+    # the repeated-key check parsed bodies on routes that take none (cancel answered 400 to a
+    # stray body FastAPI ignores); the latency metrics sat inside the size limit and recorded
+    # its 413 as a 500
+    job = api.client.post("/api/v1/simulations", json=quick_spec(), headers=api.headers()).json()
+    cancel = api.client.post(
+        f"/api/v1/simulations/{job['id']}:cancel",
+        content=b"not json",
+        headers={**api.headers(), "Content-Type": "application/json"},
+    )
+    assert cancel.status_code == 200, cancel.text
+
+    def chunks() -> Any:
+        for _ in range(9 * 16):
+            yield b" " * 65536
+
+    big = api.client.post(
+        "/api/v1/simulations",
+        content=chunks(),
+        headers={**api.headers(), "Content-Type": "application/json"},
+    )
+    _problem(big, 413)
+    metrics = api.client.get("/metrics").text
+    assert 'route="/api/v1/simulations",status="413"' in metrics
+    assert 'route="/api/v1/simulations",status="500"' not in metrics
+
+
+def test_a_forked_child_does_not_repeat_its_parents_ids(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Celery's pool forks: a child that counted on from its parent's last id made the same
+    # id as its sibling in that millisecond (the clock is held still here)
+    import os
+
+    import app.services.common as common
+
+    monkeypatch.setattr(common.time, "time", lambda: 1_700_000_000.0)
+    common.new_id("sim")
+    reader, writer = os.pipe()
+    children = []
+    for _ in range(2):
+        pid = os.fork()
+        if pid == 0:  # the child: one id, then out without pytest's cleanup
+            os.write(writer, (common.new_id("sim") + "\n").encode())
+            os._exit(0)
+        children.append(pid)
+    for pid in children:
+        os.waitpid(pid, 0)
+    os.close(writer)
+    with os.fdopen(reader) as pipe:
+        ids = pipe.read().split()
+    assert len(ids) == 2 and ids[0] != ids[1]

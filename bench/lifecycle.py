@@ -79,7 +79,8 @@ def _run(inputs: dict[str, Any]) -> Measurement:
     # same results) are measured too when the process may run on two cores (pinned to one,
     # the two threads share it and the figure means nothing)
     seconds, mileage = _updates(inputs["state"], threads=1)
-    cores = len(os.sched_getaffinity(0))
+    affinity = getattr(os, "sched_getaffinity", None)  # Linux; elsewhere all the cores
+    cores = len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)
     threaded = _updates(inputs["state"], threads=2)[0] if cores >= 2 else None
     km_per_update = mileage[-1] / len(mileage)
     return Measurement(

@@ -147,7 +147,7 @@ def preferred_type(accept: str | None, offered: tuple[str, ...]) -> str:
             name, _, value = parameter.partition("=")
             if name.strip().lower() == "q":
                 try:
-                    quality = float(value)
+                    quality = min(1.0, max(0.0, float(value)))  # RFC 9110: 0 to 1
                 except ValueError:
                     quality = 0.0
         if media:

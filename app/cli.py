@@ -15,7 +15,7 @@ from typing import Annotated, Any
 import typer
 
 import profcon_core
-from profcon_core.lifecycle.maintenance import DEFAULT_SCRAP_DIAMETER_MM, MAX_COST
+from profcon_core.lifecycle.maintenance import DEFAULT_SCRAP_DIAMETER_MM, MAX_COST, PlanInputs
 
 cli = typer.Typer(
     name="profcon",
@@ -125,14 +125,10 @@ def maintenance(
     """
     from app.maintenance_cli import run_command
 
-    run_command(
-        out,
-        new_diameter_mm=new_diameter_mm,
-        scrap_diameter_mm=scrap_diameter_mm,
-        allowance_mm=allowance_mm,
-        cost_reprofiling=cost_reprofiling,
-        cost_wheelset=cost_wheelset,
+    inputs = PlanInputs(
+        new_diameter_mm, scrap_diameter_mm, allowance_mm, cost_reprofiling, cost_wheelset
     )
+    run_command(out, inputs)
 
 
 @cli.command()

@@ -18,6 +18,7 @@ import numpy as np
 import typer
 
 from app.simulate_cli import SpecFileError, _read_checkpoint
+from profcon_core.lifecycle.maintenance import PlanInputs
 
 
 def _snapshot_points(path: Path) -> dict[str, np.ndarray]:
@@ -38,15 +39,7 @@ def _snapshot_points(path: Path) -> dict[str, np.ndarray]:
     return {wheel: np.asarray(points, dtype=np.float64) for wheel, points in wheels.items()}
 
 
-def plan(
-    out_dir: Path,
-    *,
-    new_diameter_mm: float | None,
-    scrap_diameter_mm: float,
-    allowance_mm: float,
-    cost_reprofiling: float | None,
-    cost_wheelset: float | None,
-) -> dict[str, Any]:
+def plan(out_dir: Path, inputs: PlanInputs) -> dict[str, Any]:
     """Plan the re-profiling of the run in ``out_dir``; return ``maintenance.json``'s document.
 
     Raises
@@ -59,7 +52,7 @@ def plan(
     from profcon_core.lifecycle.documents import record_from_document, stop_rules_from_spec
     from profcon_core.lifecycle.maintenance import maintenance_document, plan_wheelsets
 
-    if (cost_reprofiling is None) != (cost_wheelset is None):
+    if (inputs.cost_reprofiling is None) != (inputs.cost_wheelset is None):
         raise SpecFileError("give both --cost-reprofiling and --cost-wheelset, or neither")
     checkpoint = out_dir / "state.json"
     if not checkpoint.is_file():
@@ -81,8 +74,7 @@ def plan(
         iteration = int(path.stem.rsplit("_", 1)[1])
         if iteration in mileage:
             snapshots.append((mileage[iteration], _snapshot_points(path)))
-    if new_diameter_mm is None:
-        new_diameter_mm = runner.new_wheel_diameter_mm(spec)
+    inputs = inputs.for_run(runner.new_wheel_diameter_mm(spec))
     try:
         limits, plans = plan_wheelsets(
             records,
@@ -90,44 +82,17 @@ def plan(
             runner.new_wheel_points_mm(spec),
             runner.initial_metrics(state),
             stop_rules_from_spec(spec),
-            new_diameter_mm=new_diameter_mm,
-            scrap_diameter_mm=scrap_diameter_mm,
-            allowance_mm=allowance_mm,
-            cost_reprofiling=cost_reprofiling,
-            cost_wheelset=cost_wheelset,
+            inputs,
         )
     except ValueError as error:
         raise SpecFileError(f"{out_dir}: cannot plan re-profiling: {error}") from error
-    return maintenance_document(
-        limits,
-        plans,
-        new_diameter_mm=new_diameter_mm,
-        scrap_diameter_mm=scrap_diameter_mm,
-        allowance_mm=allowance_mm,
-        cost_reprofiling=cost_reprofiling,
-        cost_wheelset=cost_wheelset,
-    )
+    return maintenance_document(limits, plans, inputs)
 
 
-def run_command(
-    out_dir: Path,
-    *,
-    new_diameter_mm: float | None,
-    scrap_diameter_mm: float,
-    allowance_mm: float,
-    cost_reprofiling: float | None,
-    cost_wheelset: float | None,
-) -> None:
+def run_command(out_dir: Path, inputs: PlanInputs) -> None:
     """Body of ``profcon maintenance``: the plan printed and written, exit 2 on bad input."""
     try:
-        document = plan(
-            out_dir,
-            new_diameter_mm=new_diameter_mm,
-            scrap_diameter_mm=scrap_diameter_mm,
-            allowance_mm=allowance_mm,
-            cost_reprofiling=cost_reprofiling,
-            cost_wheelset=cost_wheelset,
-        )
+        document = plan(out_dir, inputs)
     except SpecFileError as error:
         typer.echo(f"profcon maintenance: {error}", err=True)
         raise typer.Exit(code=2) from error

@@ -20,25 +20,18 @@ from app.services.simulations import (
     no_iterations,
     spec_of,
 )
+from profcon_core.lifecycle.maintenance import PlanInputs
 
 
 def maintenance(
-    session: Session,
-    owner_id: str,
-    simulation_id: str,
-    *,
-    new_diameter_mm: float | None,
-    scrap_diameter_mm: float,
-    allowance_mm: float,
-    cost_reprofiling: float | None,
-    cost_wheelset: float | None,
+    session: Session, owner_id: str, simulation_id: str, inputs: PlanInputs
 ) -> dict[str, Any]:
     """Limit mileages per wheel and the best re-profiling interval per wheelset.
 
     The two wheels of a wheelset are turned together (one diameter, the deeper cut) and up to
     the first limit of either; both wheels' entries give the wheelset's plan. A wheel
-    without a partner is planned alone. ``new_diameter_mm`` None takes twice the SPEC's
-    rolling radius.
+    without a partner is planned alone. ``inputs.new_diameter_mm`` None takes twice the
+    SPEC's rolling radius.
     """
     from profcon_core.lifecycle import runner
     from profcon_core.lifecycle.documents import stop_rules_from_spec
@@ -48,12 +41,12 @@ def maintenance(
     records = history_records(history(session, owner_id, simulation_id))
     if not records:
         raise no_iterations("the maintenance analysis")
-    if new_diameter_mm is None:
-        new_diameter_mm = runner.new_wheel_diameter_mm(spec)
-    if not new_diameter_mm > scrap_diameter_mm:
+    inputs = inputs.for_run(runner.new_wheel_diameter_mm(spec))
+    assert inputs.new_diameter_mm is not None
+    if not inputs.new_diameter_mm > inputs.scrap_diameter_mm:
         raise validation(
             "query.scrap_diameter_mm",
-            f"must be smaller than the new diameter, {new_diameter_mm:g} mm",
+            f"must be smaller than the new diameter, {inputs.new_diameter_mm:g} mm",
         )
     wheels = sorted({w.wheel for r in records for w in r.wheels})
     snapshots: list[tuple[float, dict[str, np.ndarray]]] = []
@@ -61,29 +54,16 @@ def maintenance(
         points = {name: np.asarray(w.points, dtype=np.float64) for name, w in stored.wheels.items()}
         snapshots.append((stored.mileage_km, points))
     try:
-        limits, wheel_plans = plan_wheelsets(
+        limits, plans = plan_wheelsets(
             records,
             snapshots,
             nominal_points(spec),
             new_wheel_metrics(spec, wheels),
             stop_rules_from_spec(spec),
-            new_diameter_mm=new_diameter_mm,
-            scrap_diameter_mm=scrap_diameter_mm,
-            allowance_mm=allowance_mm,
-            cost_reprofiling=cost_reprofiling,
-            cost_wheelset=cost_wheelset,
+            inputs,
         )
     except ValueError as error:
         raise ProblemError(
             422, "Cannot plan re-profiling", str(error), type_="/problems/maintenance"
         ) from error
-    document = maintenance_document(
-        limits,
-        wheel_plans,
-        new_diameter_mm=new_diameter_mm,
-        scrap_diameter_mm=scrap_diameter_mm,
-        allowance_mm=allowance_mm,
-        cost_reprofiling=cost_reprofiling,
-        cost_wheelset=cost_wheelset,
-    )
-    return {"simulation_id": simulation_id, **document}
+    return {"simulation_id": simulation_id, **maintenance_document(limits, plans, inputs)}

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -217,6 +217,36 @@ DEFAULT_SCRAP_DIAMETER_MM = 850.0
 """Scrap (minimum in service) diameter at the tread datum when none is given. [mm]"""
 MAX_COST = 1e12
 """Largest cost of a re-profiling or a wheelset taken (larger ones overflow the cost per km)."""
+
+
+@dataclass(frozen=True)
+class PlanInputs:
+    """What a re-profiling plan is asked with (:func:`plan_wheelsets`).
+
+    Attributes
+    ----------
+    new_diameter_mm : float or None
+        New wheel diameter at the tread datum; None takes the run's own
+        (:func:`profcon_core.lifecycle.runner.new_wheel_diameter_mm`, by :meth:`for_run`). [mm]
+    scrap_diameter_mm : float
+        Scrap (minimum in service) diameter at the tread datum. [mm]
+    allowance_mm : float
+        Extra radial cut beyond the deepest wear at every re-profiling. [mm]
+    cost_reprofiling, cost_wheelset : float or None
+        Cost of one re-profiling and of a new wheelset, given together or not at all.
+    """
+
+    new_diameter_mm: float | None = None
+    scrap_diameter_mm: float = DEFAULT_SCRAP_DIAMETER_MM
+    allowance_mm: float = 0.0
+    cost_reprofiling: float | None = None
+    cost_wheelset: float | None = None
+
+    def for_run(self, run_diameter_mm: float) -> PlanInputs:
+        """Return these inputs with the run's new diameter when none was given. [mm]"""
+        if self.new_diameter_mm is not None:
+            return self
+        return replace(self, new_diameter_mm=run_diameter_mm)
 
 
 class NoIntervalError(ValueError):
@@ -413,12 +443,7 @@ def plan_wheelsets(
     nominal_points_mm: FloatArray,
     initial: Mapping[str, WheelMetrics],
     stop_rules: StopRules,
-    *,
-    new_diameter_mm: float,
-    scrap_diameter_mm: float,
-    allowance_mm: float = 0.0,
-    cost_reprofiling: float | None = None,
-    cost_wheelset: float | None = None,
+    inputs: PlanInputs,
 ) -> tuple[dict[str, dict[str, float | None]], dict[str, WheelsetPlan]]:
     """Plan the re-profiling of a run's wheels: each wheelset's two turned together.
 
@@ -441,8 +466,9 @@ def plan_wheelsets(
         Each wheel's figures when new.
     stop_rules : StopRules
         The flange limits.
-    new_diameter_mm, scrap_diameter_mm, allowance_mm, cost_reprofiling, cost_wheelset
-        As :func:`plan_reprofiling`.
+    inputs : PlanInputs
+        The diameters, the allowance and the costs (``new_diameter_mm`` given:
+        :meth:`PlanInputs.for_run`); as :func:`plan_reprofiling` takes them.
 
     Returns
     -------
@@ -456,6 +482,8 @@ def plan_wheelsets(
         Bad diameters, allowance or costs (:func:`plan_reprofiling`), or worn profiles it
         cannot turn; the message is led by the wheels it concerns.
     """
+    if inputs.new_diameter_mm is None:
+        raise ValueError("give the new diameter (PlanInputs.for_run)")
     limits = limit_mileages(records, initial, stop_rules)
     wheels = sorted(initial)
     paired = wheelset_pairs([(w, initial[w]) for w in wheels])
@@ -473,14 +501,7 @@ def plan_wheelsets(
         ]
         try:
             options, best = plan_reprofiling(
-                series,
-                nominal_points_mm,
-                new_diameter_mm=new_diameter_mm,
-                scrap_diameter_mm=scrap_diameter_mm,
-                allowance_mm=allowance_mm,
-                cost_reprofiling=cost_reprofiling,
-                cost_wheelset=cost_wheelset,
-                up_to_km=up_to_km,
+                series, nominal_points_mm, **asdict(inputs), up_to_km=up_to_km
             )
             plan = WheelsetPlan(group, up_to_km, options, best)
         except NoIntervalError as error:  # this wheelset's alone: the others are planned
@@ -505,12 +526,7 @@ PLAN_ASSUMPTIONS = (
 def maintenance_document(
     limits: Mapping[str, Mapping[str, float | None]],
     plans: Mapping[str, WheelsetPlan],
-    *,
-    new_diameter_mm: float,
-    scrap_diameter_mm: float,
-    allowance_mm: float,
-    cost_reprofiling: float | None,
-    cost_wheelset: float | None,
+    inputs: PlanInputs,
 ) -> dict[str, Any]:
     """Return :func:`plan_wheelsets`'s result as a JSON document, with its inputs.
 
@@ -518,11 +534,7 @@ def maintenance_document(
     maintenance``'s ``maintenance.json``.
     """
     return {
-        "new_diameter_mm": new_diameter_mm,
-        "scrap_diameter_mm": scrap_diameter_mm,
-        "allowance_mm": allowance_mm,
-        "cost_reprofiling": cost_reprofiling,
-        "cost_wheelset": cost_wheelset,
+        **asdict(inputs),
         "limits_km": {wheel: dict(values) for wheel, values in limits.items()},
         "wheels": {
             wheel: {

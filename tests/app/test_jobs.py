@@ -417,22 +417,14 @@ def test_maintenance_offers_no_interval_past_the_first_flange_limit(factory: Any
     # is crossed between updates 1 and 2 and the run stops on update 2. The snapshot of
     # update 2 lies past the limit: re-profiling that late would run the wheel below it.
     from app.services.maintenance import maintenance
+    from profcon_core.lifecycle.maintenance import PlanInputs
 
     job = _add_job(factory, stop={"max_iterations": 10, "sd_min_mm": 31.6})
     _run_to_end(factory, job)
     with factory() as session:
         row = session.get(Simulation, job)
         assert row is not None and (row.finish_reason, row.iteration) == ("sd_min", 2)
-        plan = maintenance(
-            session,
-            "own_1",
-            job,
-            new_diameter_mm=None,
-            scrap_diameter_mm=850.0,
-            allowance_mm=0.0,
-            cost_reprofiling=None,
-            cost_wheelset=None,
-        )
+        plan = maintenance(session, "own_1", job, PlanInputs())
     for wheel in ("left", "right"):
         limit_km = plan["wheels"][wheel]["up_to_km"]
         assert limit_km == plan["limits_km"][wheel]["sd_min"]
@@ -446,20 +438,12 @@ def test_maintenance_of_a_run_that_hit_a_limit_at_once_answers_with_no_plan(fact
     # Sd 32.2 mm is crossed within the first update: no snapshot lies before it, so there is
     # no interval to compare. The answer says so per wheel (it was a 422 for the whole run)
     from app.services.maintenance import maintenance
+    from profcon_core.lifecycle.maintenance import PlanInputs
 
     job = _add_job(factory, stop={"max_iterations": 10, "sd_min_mm": 32.2})
     _run_to_end(factory, job)
     with factory() as session:
-        plan = maintenance(
-            session,
-            "own_1",
-            job,
-            new_diameter_mm=None,
-            scrap_diameter_mm=850.0,
-            allowance_mm=0.0,
-            cost_reprofiling=None,
-            cost_wheelset=None,
-        )
+        plan = maintenance(session, "own_1", job, PlanInputs())
     for wheel in ("left", "right"):
         entry = plan["wheels"][wheel]
         assert entry["best"] is None and entry["options"] == []

@@ -277,7 +277,7 @@ def test_a_wheelset_is_planned_to_its_first_wheel_limit_and_deeper_cut() -> None
     # ws1-left reaches Sd 22 mm at 180 km (30 mm at 100 km, 20 mm at 200 km), its partner
     # never: both are planned up to 180 km, to the left wheel's deeper cut; a lone wheel
     # keeps its own plan and its own (no) limit
-    from profcon_core.lifecycle.maintenance import plan_wheelsets
+    from profcon_core.lifecycle.maintenance import PlanInputs, plan_wheelsets
 
     nominal, _ = _wedge()
 
@@ -306,8 +306,7 @@ def test_a_wheelset_is_planned_to_its_first_wheel_limit_and_deeper_cut() -> None
         nominal,
         initial,
         StopRules(),
-        new_diameter_mm=920.0,
-        scrap_diameter_mm=850.0,
+        PlanInputs(new_diameter_mm=920.0),
     )
     assert limits["ws1-left"]["sd_min"] == pytest.approx(180.0)
     pair = plans["ws1-left"]
@@ -324,7 +323,7 @@ def test_a_wheelset_is_planned_to_its_first_wheel_limit_and_deeper_cut() -> None
 def test_a_wheelset_without_an_interval_gets_no_plan_and_the_others_theirs() -> None:
     # ws1 reaches its Sd limit (22 mm) before its first snapshot with wear: no interval to
     # compare for it; ws2 is planned as usual (the whole answer failed before)
-    from profcon_core.lifecycle.maintenance import maintenance_document, plan_wheelsets
+    from profcon_core.lifecycle.maintenance import PlanInputs, maintenance_document, plan_wheelsets
 
     nominal, _ = _wedge()
     worn = nominal.copy()
@@ -342,20 +341,12 @@ def test_a_wheelset_without_an_interval_gets_no_plan_and_the_others_theirs() -> 
         nominal,
         {name: new for name in names},
         StopRules(),
-        new_diameter_mm=920.0,
-        scrap_diameter_mm=850.0,
+        PlanInputs(new_diameter_mm=920.0),
     )
     assert plans["ws1-left"].best is None and "first limit at" in str(plans["ws1-left"].reason)
     assert plans["ws1-left"].up_to_km == pytest.approx(100.0 * 10.5 / 12.5)  # 84 km
     assert plans["ws2-left"].best is not None and plans["ws2-left"].reason is None
-    document = maintenance_document(
-        limits,
-        plans,
-        new_diameter_mm=920.0,
-        scrap_diameter_mm=850.0,
-        allowance_mm=0.0,
-        cost_reprofiling=None,
-        cost_wheelset=None,
-    )
+    document = maintenance_document(limits, plans, PlanInputs(new_diameter_mm=920.0))
+    assert document["new_diameter_mm"] == 920.0 and document["scrap_diameter_mm"] == 850.0
     assert document["wheels"]["ws1-right"]["best"] is None
     assert document["wheels"]["ws2-right"]["best"]["turning_depth_mm"] == pytest.approx(0.5)

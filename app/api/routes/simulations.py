@@ -36,7 +36,7 @@ from app.schemas import (
 from app.services import simulations
 from app.services.common import etag_of
 from app.spec import SimulationSpec
-from profcon_core.lifecycle.maintenance import DEFAULT_SCRAP_DIAMETER_MM, MAX_COST
+from profcon_core.lifecycle.maintenance import DEFAULT_SCRAP_DIAMETER_MM, MAX_COST, PlanInputs
 
 router = APIRouter(prefix="/api/v1", route_class=StrictJSONRoute)
 
@@ -388,16 +388,10 @@ def get_maintenance(
         raise validation("query.scrap_diameter_mm", "must be smaller than new_diameter_mm")
     if (cost_reprofiling is None) != (cost_wheelset is None):
         raise validation("query.cost_wheelset", "give both costs or neither")
-    return maintenance(
-        session,
-        owner,
-        simulation_id,
-        new_diameter_mm=new_diameter_mm,
-        scrap_diameter_mm=scrap_diameter_mm,
-        allowance_mm=allowance_mm,
-        cost_reprofiling=cost_reprofiling,
-        cost_wheelset=cost_wheelset,
+    inputs = PlanInputs(
+        new_diameter_mm, scrap_diameter_mm, allowance_mm, cost_reprofiling, cost_wheelset
     )
+    return maintenance(session, owner, simulation_id, inputs)
 
 
 # ---------------------------------------------------------------- studies

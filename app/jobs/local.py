@@ -204,7 +204,8 @@ class LocalDispatcher:
             log.exception("iteration of job %s raised", job_id)
             outcome = "error"
         log.debug("job %s: %s", job_id, outcome)
-        self._in_flight.pop(job_id, None)
+        if self._in_flight.get(job_id) is future:  # not the job's next future, resubmitted
+            del self._in_flight[job_id]
         self._wake.set()
 
     def _submit(self, job_id: str) -> None:

@@ -71,9 +71,9 @@ def plan(out_dir: Path, inputs: PlanInputs) -> dict[str, Any]:
     mileage = {0: 0.0, **{record.iteration: record.mileage_km for record in records}}
     snapshots = []
     for path in sorted((out_dir / "profiles").glob("iteration_*.csv")):
-        iteration = int(path.stem.rsplit("_", 1)[1])
-        if iteration in mileage:
-            snapshots.append((mileage[iteration], _snapshot_points(path)))
+        number = path.stem.rsplit("_", 1)[1]
+        if number.isdigit() and int(number) in mileage:  # a stray file is not a snapshot
+            snapshots.append((mileage[int(number)], _snapshot_points(path)))
     inputs = inputs.for_run(runner.new_wheel_diameter_mm(spec))
     try:
         limits, plans = plan_wheelsets(

@@ -20,7 +20,6 @@ from sqlalchemy.orm import Session
 from app.errors import PROBLEM_MEDIA_TYPE
 from app.json_text import RepeatedKeyError, loads_strict
 from app.problems import ProblemError, validation
-from app.schemas import Problem
 from app.services.common import content_hash, remember_response, stored_response
 
 # the query parameters of every listing
@@ -56,7 +55,6 @@ def problems(*codes: int) -> dict[int | str, dict[str, Any]]:
     return {
         code: {
             "description": descriptions.get(code, "Problem."),
-            "model": Problem,
             "content": {PROBLEM_MEDIA_TYPE: {"schema": schema}},
             **({"headers": retry} if code in (429, 503) else {}),
         }

@@ -29,7 +29,7 @@ from app.db.engine import make_engine, make_session_factory
 from app.db.migrate import current_revision, head_revision
 from app.errors import UNAVAILABLE_RETRY_AFTER_S, install_handlers
 from app.jobs.dispatch import CeleryDispatcher, Dispatcher
-from app.schemas import Health, Problem
+from app.schemas import Health
 from app.services import library as library_service
 from app.services import simulations as simulation_service
 from app.settings import Settings, get_settings
@@ -145,8 +145,9 @@ def create_app(
         responses={
             500: {
                 "description": "Internal error.",
-                "model": Problem,
-                "content": {"application/problem+json": {}},
+                "content": {
+                    "application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}
+                },
             }
         },
     )

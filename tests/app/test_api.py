@@ -615,6 +615,17 @@ def test_every_field_of_the_api_documents_itself(api: Api) -> None:
         "[mm]"
         in schemas["ReprofilingOptionPublic"]["properties"]["turning_depth_mm"]["description"]
     )
+    # errors are problem+json only (each was also offered as application/json); /readyz's
+    # 503 is its Health document
+    paths = api.client.get("/openapi.json").json()["paths"]
+    offered_as_json = [
+        (path, method, code)
+        for path, operations in paths.items()
+        for method, operation in operations.items()
+        for code, response in operation["responses"].items()
+        if code[0] in "45" and "application/json" in response.get("content", {})
+    ]
+    assert offered_as_json == [("/readyz", "get", "503")]
 
 
 def test_head_answers_as_get_and_a_weak_tag_matches(api: Api) -> None:

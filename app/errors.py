@@ -13,7 +13,7 @@ from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.problems import ProblemError
-from app.spec import field_path, problem_message
+from app.spec import field_path, problem_loc, problem_message
 
 log = logging.getLogger("profcon.api")
 
@@ -84,7 +84,7 @@ def install_handlers(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, error: RequestValidationError) -> ProblemResponse:
         errors = [
-            {"field": field_path(e.get("loc", ())), "message": problem_message(e)}
+            {"field": field_path(problem_loc(e)), "message": problem_message(e)}
             for e in error.errors()
         ]
         detail = "; ".join(f"{e['field']}: {e['message']}" for e in errors[:5])

@@ -48,6 +48,29 @@ StrictInteger = Annotated[int, Strict()]
 StrictBoolean = Annotated[bool, Strict()]
 
 
+class FieldValueError(ValueError):
+    """A validator's error that belongs to one field below the model it validates.
+
+    A model validator checks fields against each other, and pydantic places its error at the
+    model (``mission``); ``field``, a dotted path from that model (``track_samples``) or the
+    tuple of its parts (a dict's key may hold a dot), lets the problem name the field at fault
+    (``mission.track_samples``): see :func:`problem_loc`.
+    """
+
+    def __init__(self, field: str | tuple[str, ...], message: str) -> None:
+        super().__init__(message)
+        self.field = tuple(field.split(".")) if isinstance(field, str) else field
+
+
+def problem_loc(problem: Mapping[str, Any]) -> tuple[Any, ...]:
+    """Return a pydantic error's location, down to the field a :class:`FieldValueError` names."""
+    loc = tuple(problem.get("loc", ()))
+    error = (problem.get("ctx") or {}).get("error")
+    if isinstance(error, FieldValueError):
+        loc += error.field
+    return loc
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
@@ -289,12 +312,15 @@ class VehicleParameters(_Strict):
             if name not in known:
                 close = difflib.get_close_matches(name, sorted(known), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise ValueError(
+                raise FieldValueError(
+                    (name,),
                     f"unknown vehicle parameter {name!r}{hint}; the names are listed at the end "
-                    "of docs/spec.md"
+                    "of docs/spec.md",
                 )
             if value <= 0.0 and not name.endswith("_height_m"):
-                raise ValueError(f"vehicle parameter {name!r} must be > 0, got {value!r}")
+                raise FieldValueError(
+                    (name,), f"vehicle parameter {name!r} must be > 0, got {value!r}"
+                )
         return overrides
 
     @field_validator("wheel_radius_m")
@@ -433,7 +459,7 @@ class TrackSection(_Strict):
         if self.kind == "tangent":
             for name in ("cant_mm", "transition_length_m"):
                 if getattr(self, name) != 0.0:
-                    raise ValueError(f"{name} must be omitted (or 0) on a tangent section")
+                    raise FieldValueError(name, "must be omitted (or 0) on a tangent section")
         return self
 
     @field_validator("cant_mm")
@@ -630,10 +656,10 @@ class RigCondition(_Strict):
     def _force_and_share(self) -> RigCondition:
         total = self.left_load_n + self.right_load_n
         if abs(self.lateral_force_n) > total:
-            raise ValueError(
-                f"lateral_force_n is {self.lateral_force_n!r} N: more than the sum of the wheel "
-                f"loads ({total:g} N); the wheelset would climb the rail (Nadal's limit "
-                "Y/Q ~ 0.8)"
+            raise FieldValueError(
+                "lateral_force_n",
+                f"{self.lateral_force_n!r} N is more than the sum of the wheel loads "
+                f"({total:g} N); the wheelset would climb the rail (Nadal's limit Y/Q ~ 0.8)",
             )
         if (self.share is None) == (self.distance_km is None):
             raise ValueError("give exactly one of share and distance_km")
@@ -702,17 +728,19 @@ class RollerRig(_Strict):
     def _shares_or_distances(self) -> RollerRig:
         with_share = [c.share is not None for c in self.conditions]
         if any(with_share) and not all(with_share):
-            raise ValueError(
-                "conditions: give every condition a share, or every condition a distance_km"
+            raise FieldValueError(
+                "conditions", "give every condition a share, or every condition a distance_km"
             )
         if all(with_share):
             total = math.fsum(c.share for c in self.conditions if c.share is not None)
             if abs(total - 1.0) > 1e-6:
-                raise ValueError(f"conditions: the shares sum to {total:.6g}; they must sum to 1")
+                raise FieldValueError(
+                    "conditions", f"the shares sum to {total:.6g}; they must sum to 1"
+                )
         elif self.cycle_length_km is not None:
-            raise ValueError(
-                "cycle_length_km: omit it when the conditions give distance_km (the cycle is "
-                "their sum)"
+            raise FieldValueError(
+                "cycle_length_km",
+                "omit it when the conditions give distance_km (the cycle is their sum)",
             )
         return self
 
@@ -854,34 +882,49 @@ class Mission(_Strict):
             raise ValueError("give exactly one of 'track' and 'rig'")
         if self.rig is not None:
             if self.both_directions:
-                raise ValueError(
+                raise FieldValueError(
+                    "both_directions",
                     "both_directions applies to a track; on a rig give the mirrored "
-                    "conditions (loads, force and yaw of the other side) instead"
+                    "conditions (loads, force and yaw of the other side) instead",
                 )
             if self.irregularities != "none":
-                raise ValueError("irregularities apply to a track; a rig has none")
+                raise FieldValueError(
+                    "irregularities", "irregularities apply to a track; a rig has none"
+                )
             if self.vehicle_orientation != "forward":
-                raise ValueError("vehicle_orientation applies to a track; a rig has one wheelset")
+                raise FieldValueError(
+                    "vehicle_orientation",
+                    "vehicle_orientation applies to a track; a rig has one wheelset",
+                )
             if self.direction_pairs != "independent":
-                raise ValueError("direction_pairs applies to a track; a rig has no curves")
+                raise FieldValueError(
+                    "direction_pairs", "direction_pairs applies to a track; a rig has no curves"
+                )
             if self.rail_geometries is not None:
-                raise ValueError(
+                raise FieldValueError(
+                    "rail_geometries",
                     "rail_geometries apply to a track; a rig's rollers are laid at "
-                    "profiles.rail_inclination and profiles.gauge_mm"
+                    "profiles.rail_inclination and profiles.gauge_mm",
                 )
             if self.track_samples != 1:
-                raise ValueError("track_samples applies to a track; a rig runs no random track")
+                raise FieldValueError(
+                    "track_samples", "track_samples applies to a track; a rig runs no random track"
+                )
         if self.rail_geometries is None and self.rail_geometry_sampling != "draw":
-            raise ValueError("rail_geometry_sampling applies to rail_geometries; give them too")
+            raise FieldValueError(
+                "rail_geometry_sampling",
+                "rail_geometry_sampling applies to rail_geometries; give them too",
+            )
         drawn = (
             self.rail_geometries is not None
             and len(self.rail_geometries) > 1
             and self.rail_geometry_sampling == "draw"
         )
         if self.track_samples > 1 and self.irregularities == "none" and not drawn:
-            raise ValueError(
+            raise FieldValueError(
+                "track_samples",
                 "track_samples > 1 needs random track (irregularities, or two or more "
-                "rail_geometries drawn): on ideal track every sample is the same"
+                "rail_geometries drawn): on ideal track every sample is the same",
             )
         self._check_dynamics_per_update()
         return self
@@ -1139,9 +1182,10 @@ class Numerics(_Strict):
         # silently become that multiple
         ratio = self.output_step_s / self.step_s  # at most 0.5 / 1e-5 by the bounds
         if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise ValueError(
-                f"output_step_s ({self.output_step_s!r} s) must be a whole multiple of step_s "
-                f"({self.step_s!r} s), at least 1"
+            raise FieldValueError(
+                "output_step_s",
+                f"{self.output_step_s!r} s must be a whole multiple of step_s "
+                f"({self.step_s!r} s), at least 1",
             )
         return self
 
@@ -1232,10 +1276,11 @@ class SimulationSpec(_Strict):
         if self.stop.diameter_difference_max_mm is not None and (
             self.update.average_symmetric_wheels
         ):
-            raise ValueError(
-                "stop.diameter_difference_max_mm cannot fire with "
+            raise FieldValueError(
+                "stop.diameter_difference_max_mm",
+                "cannot fire with "
                 "update.average_symmetric_wheels: the two wheels of a wheelset then keep one "
-                "profile, so their diameters never differ"
+                "profile, so their diameters never differ",
             )
         return self
 

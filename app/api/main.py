@@ -23,7 +23,7 @@ from prometheus_client.registry import Collector
 from sqlalchemy import text
 
 import profcon_core
-from app.api.middleware import BodySizeLimit, HeadAsGet, RequestMetrics
+from app.api.middleware import BodySizeLimit, HeadAsGet, IdentityContentOnly, RequestMetrics
 from app.api.routes import library, simulations
 from app.db.engine import make_engine, make_session_factory
 from app.db.migrate import current_revision, head_revision
@@ -241,8 +241,9 @@ def create_app(
         """Prometheus metrics: request latency, jobs by status, queue depth, iteration time."""
         return Response(generate_latest(registry), media_type=CONTENT_TYPE_LATEST)
 
-    # the outermost last: the metrics see the 413 the size limit answers
+    # the outermost last: the metrics see the 413 and 415 the two inner ones answer
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(IdentityContentOnly)
     app.add_middleware(RequestMetrics, histogram=latency)
     app.add_middleware(HeadAsGet)
     return app

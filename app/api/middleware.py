@@ -1,4 +1,4 @@
-"""ASGI middleware: request body size limit (413), request latency metrics, HEAD as GET."""
+"""ASGI middleware: body size limit (413), content codings (415), latency metrics, HEAD as GET."""
 
 from __future__ import annotations
 
@@ -16,28 +16,33 @@ class _TooLarge(Exception):
     pass
 
 
-async def _send_413(send: Send, limit: int, path: str) -> None:
-    body = json.dumps(
-        {
-            "type": "/problems/content-too-large",
-            "title": "Content too large",
-            "status": 413,
-            "detail": f"the request body exceeds {limit} bytes",
-            "instance": path,
-        }
-    ).encode()
+async def _send_problem(
+    send: Send, problem: dict[str, Any], headers: list[tuple[bytes, bytes]]
+) -> None:
+    body = json.dumps(problem).encode()
     await send(
         {
             "type": "http.response.start",
-            "status": 413,
+            "status": problem["status"],
             "headers": [
                 (b"content-type", PROBLEM_MEDIA_TYPE.encode()),
                 (b"content-length", str(len(body)).encode()),
-                (b"connection", b"close"),
+                *headers,
             ],
         }
     )
     await send({"type": "http.response.body", "body": body})
+
+
+async def _send_413(send: Send, limit: int, path: str) -> None:
+    problem = {
+        "type": "/problems/content-too-large",
+        "title": "Content too large",
+        "status": 413,
+        "detail": f"the request body exceeds {limit} bytes",
+        "instance": path,
+    }
+    await _send_problem(send, problem, [(b"connection", b"close")])
 
 
 class BodySizeLimit:
@@ -95,6 +100,41 @@ class BodySizeLimit:
         except _TooLarge:
             if not started:
                 await _send_413(send, self.max_bytes, path)
+
+
+class IdentityContentOnly:
+    """Answer 415 problem+json to a request body in a content coding (gzip, ...).
+
+    The API reads bodies as they come: a gzip body was parsed as JSON and refused as
+    malformed, which hid the cause. RFC 9110 section 15.5.16: an unsupported content coding
+    is a 415, with ``Accept-Encoding`` saying which codings the server takes (none here).
+    """
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        """Refuse a coded body before the app reads it."""
+        if scope["type"] == "http":
+            codings = [
+                coding.strip().lower()
+                for name, value in scope.get("headers", [])
+                if name == b"content-encoding"
+                for coding in value.decode("latin-1").split(",")
+            ]
+            coded = [c for c in codings if c and c != "identity"]
+            if coded:
+                problem = {
+                    "type": "/problems/unsupported-content-encoding",
+                    "title": "Unsupported content encoding",
+                    "status": 415,
+                    "detail": f"Content-Encoding {', '.join(coded)}: the API takes request "
+                    "bodies unencoded (identity) only",
+                    "instance": str(scope.get("path", "")),
+                }
+                await _send_problem(send, problem, [(b"accept-encoding", b"identity")])
+                return
+        await self.app(scope, receive, send)
 
 
 class RequestMetrics:

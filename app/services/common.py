@@ -63,33 +63,53 @@ def etag_of(obj: Any) -> str:
     return f'"{content_hash(obj)[:32]}"'
 
 
-def encode_cursor(last_id: str) -> str:
-    """Return the opaque page token after ``last_id``."""
-    return base64.urlsafe_b64encode(last_id.encode()).decode().rstrip("=")
+_CURSOR_SEPARATOR = "\x1f"
+"""Between a page token's list and its last id (the ASCII unit separator: in neither)."""
 
 
-def decode_cursor(token: str | None) -> str | None:
-    """Return the last id of the previous page, or None; a bad token is a 400 problem."""
+def _bad_page_token(detail: str = "page_token is not a token this API returned") -> ProblemError:
+    return ProblemError(400, "Bad page token", detail, type_="/problems/bad-page-token")
+
+
+def encode_cursor(last_id: str, listing: str) -> str:
+    """Return the opaque page token after ``last_id`` in the list ``listing``.
+
+    ``listing`` names the list and its filter (``simulations?status=queued``): a token is
+    good for the list that returned it only, since ids of another resource or filter would
+    silently page through the wrong items (:func:`decode_cursor`).
+    """
+    value = f"{listing}{_CURSOR_SEPARATOR}{last_id}"
+    return base64.urlsafe_b64encode(value.encode()).decode().rstrip("=")
+
+
+def decode_cursor(token: str | None, listing: str) -> str | None:
+    """Return the last id of the previous page of ``listing``, or None.
+
+    A token that this API did not return is a 400 problem, and so is one returned by another
+    list or by this list under another filter.
+    """
     if not token:
         return None
     try:
         padded = token + "=" * (-len(token) % 4)
         value = base64.urlsafe_b64decode(padded.encode()).decode()
     except (ValueError, UnicodeDecodeError) as error:
-        raise ProblemError(
-            400,
-            "Bad page token",
-            "page_token is not a token this API returned",
-            type_="/problems/bad-page-token",
-        ) from error
-    if not value or len(value) > 40 or not value.isprintable():
-        raise ProblemError(
-            400,
-            "Bad page token",
-            "page_token is not a token this API returned",
-            type_="/problems/bad-page-token",
+        raise _bad_page_token() from error
+    token_listing, separator, last_id = value.partition(_CURSOR_SEPARATOR)
+    if (
+        not separator
+        or not last_id
+        or len(last_id) > 40
+        or not last_id.isprintable()
+        or not token_listing.isprintable()
+    ):
+        raise _bad_page_token()
+    if token_listing != listing:
+        raise _bad_page_token(
+            f"page_token continues the list {token_listing!r}, not {listing!r}: a token "
+            "continues the list, with the filter, that returned it; start this one without it"
         )
-    return value
+    return last_id
 
 
 def page_size(value: int | None) -> int:

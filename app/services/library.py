@@ -442,11 +442,13 @@ def _page(
 ) -> tuple[list[Any], str | None]:
     limit = page_size(size)
     query = select(model).where(model.owner_id == owner_id)
-    after = decode_cursor(token)
+    after = decode_cursor(token, model.__tablename__)
     if after is not None:
         query = query.where(model.id > after)
     rows = list(session.scalars(query.order_by(model.id).limit(limit + 1)))
-    next_token = encode_cursor(rows[limit - 1].id) if len(rows) > limit else None
+    next_token = (
+        encode_cursor(rows[limit - 1].id, model.__tablename__) if len(rows) > limit else None
+    )
     return rows[:limit], next_token
 
 

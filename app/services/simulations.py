@@ -34,7 +34,7 @@ from app.schemas import (
 from app.services.common import decode_cursor, encode_cursor, new_id, page_size
 from app.services.library import resolve_profile, resolve_track, resolve_vehicle
 from app.services.new_wheels import new_wheel_metrics
-from app.spec import SimulationSpec, StopRules, field_path, problem_message
+from app.spec import SimulationSpec, StopRules, field_path, problem_loc, problem_message
 from profcon_core.lifecycle import loop, outputs, runner
 from profcon_core.lifecycle.documents import (
     STATE_FORMAT,
@@ -99,7 +99,7 @@ def _resolve(session: Session, owner_id: str, spec: SimulationSpec) -> dict[str,
         SimulationSpec.model_validate(document)
     except ValidationError as error:
         first = error.errors()[0]
-        field = field_path(first["loc"]) if first["loc"] else "(document)"
+        field = field_path(problem_loc(first)) if problem_loc(first) else "(document)"
         raise validation(
             field, f"{problem_message(first)} (in a stored definition it refers to)"
         ) from error
@@ -191,13 +191,15 @@ def list_simulations(
     """List the owner's jobs, oldest first, one cursor page."""
     limit = page_size(size)
     query = select(Simulation).where(Simulation.owner_id == owner_id)
+    listing = "simulations"
     if status:
         query = query.where(Simulation.status == status)
-    after = decode_cursor(token)
+        listing += f"?status={status}"
+    after = decode_cursor(token, listing)
     if after is not None:
         query = query.where(Simulation.id > after)
     rows = list(session.scalars(query.order_by(Simulation.id).limit(limit + 1)))
-    next_token = encode_cursor(rows[limit - 1].id) if len(rows) > limit else None
+    next_token = encode_cursor(rows[limit - 1].id, listing) if len(rows) > limit else None
     return Page[SimulationPublic](
         items=[public(r) for r in rows[:limit]], next_page_token=next_token
     )
@@ -285,7 +287,7 @@ def extend(
         extended_spec = SimulationSpec.model_validate({**row.spec, "stop": new_stop})
     except ValidationError as error:  # the new rules with the job's (a rule across fields)
         first = error.errors()[0]
-        field = field_path(first["loc"]) if first["loc"] else "stop"
+        field = field_path(problem_loc(first)) if problem_loc(first) else "stop"
         raise validation(field, problem_message(first)) from error
     spec = extended_spec.model_dump(mode="json")
     try:  # as at submission: a limit the new wheel already breaks, say
@@ -571,7 +573,7 @@ def _draws_from_seed(spec: SimulationSpec) -> bool:
 def _short(error: BaseException) -> str:
     if isinstance(error, ValidationError):
         first = error.errors()[0]
-        return f"{field_path(first['loc'])}: {problem_message(first)}"
+        return f"{field_path(problem_loc(first))}: {problem_message(first)}"
     return str(error)
 
 
@@ -702,11 +704,11 @@ def list_studies(
     """List the owner's studies."""
     limit = page_size(size)
     query = select(Study.id).where(Study.owner_id == owner_id)
-    after = decode_cursor(token)
+    after = decode_cursor(token, "studies")
     if after is not None:
         query = query.where(Study.id > after)
     ids = list(session.scalars(query.order_by(Study.id).limit(limit + 1)))
-    next_token = encode_cursor(ids[limit - 1]) if len(ids) > limit else None
+    next_token = encode_cursor(ids[limit - 1], "studies") if len(ids) > limit else None
     return Page[StudyPublic](
         items=[study_public(session, owner_id, i) for i in ids[:limit]], next_page_token=next_token
     )

@@ -181,6 +181,15 @@ def vehicle_from_spec(document: Mapping[str, Any]) -> VehicleParameters:
         if body <= 0.0:
             raise SpecError("vehicle.axle_load_kn: too small for the bogie and wheelset masses")
         changes["carbody_mass_kg"] = body
+    semi_wheelbase = changes.get("bogie_semi_wheelbase_m", base.bogie_semi_wheelbase_m)
+    semi_pivot = changes.get("bogie_pivot_semi_distance_m", base.bogie_pivot_semi_distance_m)
+    if semi_pivot <= semi_wheelbase:
+        # the field given, so the problem names it (the wheelbase when both are)
+        field = given.get("bogie_semi_wheelbase_m") or given["bogie_pivot_semi_distance_m"]
+        raise SpecError(
+            f"{field}: the bogie wheelbase ({2.0 * semi_wheelbase:g} m) must be shorter than "
+            f"the distance between the bogie pivots ({2.0 * semi_pivot:g} m)"
+        )
     try:
         vehicle = base.with_changes(**changes)
     except (TypeError, ValueError) as error:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 from typing import Any
@@ -189,6 +190,51 @@ def test_what_only_the_core_can_check_is_422_at_submission(
     assert listed["items"] == []
 
 
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        # a rule across fields is placed at the model by pydantic ("mission", "vehicle"); the
+        # problem names the field at fault instead (a review of the API as a planner uses it)
+        (
+            {"mission": {"track": quick_spec()["mission"]["track"], "track_samples": 2}},
+            "mission.track_samples",
+        ),
+        (
+            {"vehicle": {"overrides": {"bogie_semi_wheelbase": 1.5}}},
+            "vehicle.overrides.bogie_semi_wheelbase",
+        ),
+        ({"vehicle": {"overrides": {"wheelset.mass": 1.0}}}, "vehicle.overrides.wheelset.mass"),
+        ({"vehicle": {"wheelbase_m": 25.0}}, "vehicle.wheelbase_m"),
+        ({"vehicle": {"bogie_pivot_distance_m": 2.0}}, "vehicle.bogie_pivot_distance_m"),
+        ({"numerics": {"step_s": 0.002, "output_step_s": 0.003}}, "numerics.output_step_s"),
+        (
+            {
+                "update": {"average_symmetric_wheels": True},
+                "stop": {"diameter_difference_max_mm": 1.0},
+            },
+            "stop.diameter_difference_max_mm",
+        ),
+    ],
+    ids=[
+        "track-samples-on-ideal-track",
+        "unknown-override",
+        "override-with-a-dot",
+        "wheelbase-over-the-pivots",
+        "pivots-under-the-wheelbase",
+        "output-step-not-a-multiple",
+        "diameter-rule-on-averaged-wheels",
+    ],
+)
+def test_a_rule_across_fields_names_the_field_at_fault(
+    api: Api, change: dict[str, Any], field: str
+) -> None:
+    spec = quick_spec()
+    spec.update(change)
+    body = _problem(api.client.post("/api/v1/simulations", json=spec, headers=api.headers()), 422)
+    assert [e["field"] for e in body["errors"]] == [field], body
+    assert body["detail"].startswith(f"{field}: "), body
+
+
 def test_a_study_variant_only_the_core_refuses_is_422_naming_the_variation(api: Api) -> None:
     study = {
         "name": "light",
@@ -275,6 +321,25 @@ def test_oversize_body_is_413(api: Api) -> None:
         headers={**api.headers(), "Content-Type": "application/json"},
     )
     _problem(response, 413)
+
+
+@pytest.mark.parametrize("coding", ["gzip", "br", "identity, gzip"])
+def test_a_coded_body_is_415_not_malformed_json(api: Api, coding: str) -> None:
+    # a gzip body was read as JSON and refused as malformed, which hid the cause; RFC 9110
+    # section 15.5.16: 415, with Accept-Encoding naming the codings taken
+    body = gzip.compress(json.dumps(quick_spec()).encode())
+    headers = {**api.headers(), "Content-Type": "application/json", "Content-Encoding": coding}
+    response = api.client.post("/api/v1/simulations", content=body, headers=headers)
+    problem = _problem(response, 415)
+    assert problem["type"] == "/problems/unsupported-content-encoding", problem
+    assert response.headers["accept-encoding"] == "identity"
+    assert api.client.get("/api/v1/simulations", headers=api.headers()).json()["items"] == []
+
+
+def test_an_identity_coded_body_is_read(api: Api) -> None:
+    headers = {**api.headers(), "Content-Encoding": "identity"}
+    response = api.client.post("/api/v1/simulations", json=quick_spec(), headers=headers)
+    assert response.status_code == 202, response.text
 
 
 def test_oversize_chunked_upload_is_413(api: Api) -> None:
@@ -447,6 +512,38 @@ def test_cursor_pagination_visits_every_item_once(api: Api) -> None:
     _problem(api.client.get("/api/v1/tracks", params={"page_token": "%%%"}, headers=h), 400)
 
 
+def test_a_page_token_continues_only_the_list_that_returned_it(api: Api) -> None:
+    # a token of the tracks (ids trk_...) given to the profiles' list paged on from "trk_" and
+    # a filtered list's token continued the unfiltered one: both silently gave the wrong items
+    h = api.headers()
+    for i in range(3):
+        api.client.post(
+            "/api/v1/tracks", json={"name": f"t{i}", "sections": QUICK_TRACK}, headers=h
+        )
+        api.client.post("/api/v1/simulations", json=quick_spec(), headers=h)
+    tracks = api.client.get("/api/v1/tracks", params={"page_size": 1}, headers=h).json()
+    queued = api.client.get(
+        "/api/v1/simulations", params={"page_size": 1, "status": "queued"}, headers=h
+    ).json()
+    assert tracks["next_page_token"] and queued["next_page_token"]
+    for path, params in [
+        ("/api/v1/profiles", {"page_token": tracks["next_page_token"]}),
+        ("/api/v1/simulations", {"page_token": tracks["next_page_token"]}),
+        ("/api/v1/simulations", {"page_token": queued["next_page_token"]}),
+        ("/api/v1/simulations", {"page_token": queued["next_page_token"], "status": "running"}),
+    ]:
+        problem = _problem(api.client.get(path, params=params, headers=h), 400)
+        assert problem["type"] == "/problems/bad-page-token", problem
+        assert "continues the list" in problem["detail"], problem
+    again = api.client.get(
+        "/api/v1/simulations",
+        params={"page_size": 1, "status": "queued", "page_token": queued["next_page_token"]},
+        headers=h,
+    )
+    assert again.status_code == 200, again.text
+    assert again.json()["items"][0]["id"] != queued["items"][0]["id"]
+
+
 def test_idempotency_key_returns_the_first_answer(api: Api) -> None:
     h = {**api.headers(), "Idempotency-Key": "abc-1"}
     first = api.client.post("/api/v1/simulations", json=quick_spec(), headers=h)
@@ -556,7 +653,7 @@ def test_extend_refuses_rules_the_job_cannot_take_and_a_spec_no_longer_valid(
     url = f"/api/v1/simulations/{job['id']}:extend"
     more = {"stop": {"diameter_difference_max_mm": 1.0}}
     body = _problem(api.client.post(url, json=more, headers=api.headers()), 422)
-    assert body["errors"][0]["field"] == "stop"
+    assert body["errors"][0]["field"] == "stop.diameter_difference_max_mm"
     assert "average_symmetric_wheels" in body["errors"][0]["message"]
     # what the core refuses at submission it refuses here too: S1002's Sd is 32.5 mm (EN 13715)
     beyond = {"stop": {"sd_min_mm": 33.0}}

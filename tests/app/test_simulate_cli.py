@@ -229,6 +229,21 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
     assert f"{path}:{first_section}: mission.track.sections.0.length_m:" in result.output
 
 
+def test_a_rule_across_fields_is_named_with_the_line_of_its_field(tmp_path: Path) -> None:
+    # track_samples > 1 on ideal track is a rule of the mission model: the line given is the
+    # field's own, not the mission's
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["mission"]["irregularities"] = "none"
+    spec["mission"]["track_samples"] = 2
+    path = tmp_path / "ideal.json"
+    text = json.dumps(spec, indent=2)
+    path.write_text(text)
+    line = 1 + next(i for i, row in enumerate(text.splitlines()) if '"track_samples"' in row)
+    result = runner.invoke(cli, ["simulate", str(path)])
+    assert result.exit_code == 2
+    assert f"{path}:{line}: mission.track_samples: track_samples > 1 needs" in result.output
+
+
 @pytest.mark.parametrize(
     ("change", "field", "says"),
     [

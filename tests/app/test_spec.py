@@ -15,6 +15,7 @@ from app.spec import (
     SimulationSpec,
     field_path,
     parse_spec,
+    problem_loc,
     problem_message,
     version_1_document,
 )
@@ -344,7 +345,8 @@ def test_a_validator_message_is_given_without_pydantics_prefix() -> None:
     with pytest.raises(ValidationError) as raised:
         parse_spec({"mission": {"track": {"id": "t"}}, "numerics": {"output_step_s": 0.003}})
     (problem,) = raised.value.errors()
-    assert problem_message(problem).startswith("output_step_s (0.003 s) must be a whole multiple")
+    assert problem_message(problem).startswith("0.003 s must be a whole multiple")
+    assert field_path(problem_loc(problem)) == "numerics.output_step_s"
 
 
 def test_a_tangent_may_say_cant_0_and_a_direction() -> None:

@@ -11,7 +11,7 @@ import pytest
 from pydantic import ValidationError
 
 from app.simulate_cli import SpecFileError, read_spec
-from app.spec import field_path, parse_spec
+from app.spec import field_path, parse_spec, problem_loc
 from tests.app.conftest import Api, quick_spec
 
 RIG: dict[str, Any] = {
@@ -46,7 +46,7 @@ def _condition(**changes: Any) -> dict[str, Any]:
 def _problems(document: dict[str, Any]) -> list[tuple[str, str]]:
     with pytest.raises(ValidationError) as raised:
         parse_spec(document)
-    return [(field_path(e["loc"]), e["msg"]) for e in raised.value.errors()]
+    return [(field_path(problem_loc(e)), e["msg"]) for e in raised.value.errors()]
 
 
 def test_a_rig_document_is_valid_and_keeps_its_values() -> None:
@@ -87,11 +87,11 @@ def test_distances_instead_of_shares_are_valid() -> None:
         (_condition(left_load_n=5e5), "mission.rig.conditions.0.left_load_n", "250 kN"),
         (_condition(yaw_angle_rad=0.05), "mission.rig.conditions.0.yaw_angle_rad", "0.02 rad"),
         (_condition(yaw_angle_rad=-2.0), "mission.rig.conditions.0.yaw_angle_rad", "degrees"),
-        (_condition(lateral_force_n=2e5), "mission.rig.conditions.0", "Nadal"),
+        (_condition(lateral_force_n=2e5), "mission.rig.conditions.0.lateral_force_n", "Nadal"),
         (_condition(distance_km=1.0), "mission.rig.conditions.0", "exactly one of share"),
         (_condition(share=None), "mission.rig.conditions.0", "exactly one of share"),
         (_condition(share=0.0), "mission.rig.conditions.0.share", "greater than 0"),
-        (_condition(share=0.9), "mission.rig", "sum to 0.9"),
+        (_condition(share=0.9), "mission.rig.conditions", "sum to 0.9"),
         (_rig_spec(roller_radius_m=700.0), "mission.rig.roller_radius_m", "millimetres"),
         (_rig_spec(roller_radius_m=0.0235), "mission.rig.roller_radius_m", "full-scale"),
         (_rig_spec(speed_kmh=0.0), "mission.rig.speed_kmh", "greater than 0"),
@@ -105,7 +105,7 @@ def test_distances_instead_of_shares_are_valid() -> None:
                     {"left_load_n": 52e3, "right_load_n": 52e3, "distance_km": 5.0},
                 ]
             ),
-            "mission.rig",
+            "mission.rig.conditions",
             "every condition a share",
         ),
         (
@@ -113,8 +113,8 @@ def test_distances_instead_of_shares_are_valid() -> None:
                 cycle_length_km=5.0,
                 conditions=[{"left_load_n": 52e3, "right_load_n": 52e3, "distance_km": 5.0}],
             ),
-            "mission.rig",
-            "cycle_length_km",
+            "mission.rig.cycle_length_km",
+            "omit it",
         ),
         ({"mission": {}}, "mission", "exactly one of 'track' and 'rig'"),
         (
@@ -122,8 +122,16 @@ def test_distances_instead_of_shares_are_valid() -> None:
             "mission",
             "exactly one of 'track' and 'rig'",
         ),
-        ({"mission": {"rig": RIG, "both_directions": True}}, "mission", "mirrored"),
-        ({"mission": {"rig": RIG, "irregularities": "low"}}, "mission", "a rig has none"),
+        (
+            {"mission": {"rig": RIG, "both_directions": True}},
+            "mission.both_directions",
+            "mirrored",
+        ),
+        (
+            {"mission": {"rig": RIG, "irregularities": "low"}},
+            "mission.irregularities",
+            "a rig has none",
+        ),
         (
             {
                 "mission": {
@@ -131,7 +139,7 @@ def test_distances_instead_of_shares_are_valid() -> None:
                     "rail_geometries": [{"gauge_mm": 1437.0, "rail_inclination": 0.025}],
                 }
             },
-            "mission",
+            "mission.rail_geometries",
             "rail_geometries apply to a track",
         ),
         ({"mission": {"rig": {**RIG, "surprise": 1}}}, "mission.rig.surprise", "not permitted"),

@@ -58,7 +58,7 @@ import numpy as np
 
 from profcon_core import config
 from profcon_core.dynamics import DynamicsContactTable, OffTableError, VehicleModel, from_geometry
-from profcon_core.dynamics.simulate import simulate_case
+from profcon_core.dynamics.simulate import DynamicsResult, simulate_case
 from profcon_core.lifecycle.deposit import (
     SIDES,
     MissionSettings,
@@ -389,7 +389,7 @@ class WearMission(MissionSettings):
                 "numerics.step_s"
             ) from error
         return run_wear(
-            run,
+            weighted_to_case(run, case),
             grids,
             n_wheelsets=self.vehicle.n_wheelsets,
             local=self.local,
@@ -398,6 +398,21 @@ class WearMission(MissionSettings):
             wear_law=self.wear_law,
             density_kg_per_m3=self.density_kg_per_m3,
         )
+
+
+def weighted_to_case(run: DynamicsResult, case: MissionCase) -> DynamicsResult:
+    """Return ``run`` with its share set so that its output rows roll the case's length.
+
+    Each output row stands for one output step of rolling, ``output_step_s × speed``
+    (:meth:`~profcon_core.dynamics.simulate.DynamicsResult.active_contacts`). A run has a row at
+    each end of its time, 0 and T, and T is the case's duration rounded up to whole output
+    steps, so its rows roll one output step (and the rounding) more than the case: 0.1 % more
+    wear than its share of the line on the Direttissima's cases, 0.27 % on quick.json's. Its
+    share is scaled so that the rows times the share roll ``case.share × case.length_m``, as
+    the rig weights its steady parts (:meth:`~profcon_core.lifecycle.rig.RollerRigMission.steady_part`).
+    """
+    rolled_m = run.contact.shape[0] * run.output_step_s * run.speed_m_per_s
+    return dataclasses.replace(run, share=case.share * case.length_m / rolled_m)
 
 
 def _check_front_back_symmetric(vehicle: VehicleModel) -> None:

@@ -312,7 +312,7 @@ def test_the_shared_wear_chain_gives_the_track_missions_numbers_to_the_bit() -> 
     # operations in the same order), so WearMission can be folded onto it
     from profcon_core.dynamics import simulate_case
     from profcon_core.lifecycle.deposit import mission_wear_of_runs
-    from profcon_core.lifecycle.mission import WearMission
+    from profcon_core.lifecycle.mission import WearMission, weighted_to_case
 
     document = {
         "mission": {
@@ -340,13 +340,16 @@ def test_the_shared_wear_chain_gives_the_track_missions_numbers_to_the_bit() -> 
     expected = mission.run_mission(state)
     tables = mission.contact_tables(state.wheels)
     runs = [
-        simulate_case(
-            mission.vehicle,
-            tables,
+        weighted_to_case(
+            simulate_case(
+                mission.vehicle,
+                tables,
+                case,
+                step_s=mission.step_s,
+                output_step_s=mission.output_step_s,
+                shear_modulus_mpa=mission.shear_modulus_mpa,
+            ),
             case,
-            step_s=mission.step_s,
-            output_step_s=mission.output_step_s,
-            shear_modulus_mpa=mission.shear_modulus_mpa,
         )
         for case in mission.mission_for_seed(state.rng_seed).cases
     ]

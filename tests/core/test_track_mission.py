@@ -228,3 +228,28 @@ def test_rotated_cosine_sum_equals_the_direct_sum() -> None:
     a_uniform, _ = irregularity_profiles(s, spec)
     a_uneven, _ = irregularity_profiles(np.append(s, s[-1] + 0.75), spec)  # direct path
     assert_allclose(a_uniform, a_uneven[:-1], rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("length_m", [30.0, 31.7])
+def test_a_case_run_stands_for_the_case_length_in_the_wear(length_m: float) -> None:
+    # A run has output rows at both ends of its time (0 and the duration rounded up to whole
+    # output steps), and each row stands for one output step of rolling: unweighted, a case's
+    # rows rolled one output step more than the case (+0.1 % of the Direttissima's wear,
+    # +0.27 % of quick.json's). Weighted, they roll the case's share of its length exactly.
+    from profcon_core.dynamics import build_vehicle_model
+    from profcon_core.reference.conical_wheelset import conical_contact_table
+    from profcon_core.dynamics.simulate import simulate_case
+    from profcon_core.lifecycle.mission import weighted_to_case
+    from profcon_core.vehicle import vehicle_preset
+
+    case = MissionCase("tangent", (TrackSection("tangent", length_m),), 40.0, share=0.25)
+    model = build_vehicle_model(vehicle_preset("manchester-coach"))
+    table = conical_contact_table(conicity=0.15, flange_clearance_mm=7.0)
+    run = simulate_case(model, table, case, step_s=2e-3, output_step_s=0.05)
+    flat = weighted_to_case(run, case).active_contacts()
+    one_wheel = (flat["wheelset"] == 0) & (flat["wheel"] == 0)
+    rows = np.unique(flat["row"][one_wheel]).size
+    assert rows == run.contact.shape[0] > length_m / (0.05 * 40.0)  # a contact in every row
+    rolled = rows * 0.05 * 40.0 * weighted_to_case(run, case).share
+    assert rolled == pytest.approx(0.25 * length_m, rel=1e-12)
+    assert rows * 0.05 * 40.0 * run.share > 0.25 * length_m * 1.05  # the bias it corrects

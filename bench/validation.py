@@ -715,6 +715,7 @@ def rig_section(run: Run, out: Path) -> tuple[str, dict[str, Any]]:
     import matplotlib.pyplot as plt
     import numpy as np
 
+    from profcon_core.lifecycle.runner import new_wheel_points_mm
     from profcon_core.lifecycle.zones import tread_flange_split
     from profcon_core.vehicle import vehicle_preset
 
@@ -722,9 +723,14 @@ def rig_section(run: Run, out: Path) -> tuple[str, dict[str, Any]]:
     radius_mm = 1000.0 * vehicle_preset(preset).nominal_rolling_radius_m
     miles = [0.0, *run.mileage_km]
     splits: dict[str, list[tuple[float, float, float, float]]] = {}
+    # the removed material is the region between each wheel's new profile and its snapshot,
+    # point for point on the run's grid (the new profile every wheel of the run started from)
+    new_points = new_wheel_points_mm(run.case.spec)
     for iteration, wheels in _snapshots(out):
         for name, wheel in wheels.items():
-            split = tread_flange_split(wheel, nominal_rolling_radius_mm=radius_mm)
+            split = tread_flange_split(
+                wheel, new_points_mm=new_points, nominal_rolling_radius_mm=radius_mm
+            )
             splits.setdefault(name, []).append(
                 (miles[iteration], split.tread_mass_g, split.flange_mass_g, split.flange_share)
             )

@@ -215,14 +215,15 @@ def test_rig_wear_only_removes_material(two_steps: Any) -> None:
 
 
 def test_recorded_mass_is_the_mass_missing_from_the_profile(two_steps: Any) -> None:
-    # the wear law's mass (the records, n × one cycle per update) against the mass of the ring
-    # the cumulative depth removes, ρ ∫ 2π (r0 + z) d ds: the deposit spreads each strip over
-    # 2π R_contact and the split uses r0 + z of each point (~1 % apart at the flange root,
-    # z ≈ 4 mm on 445 mm), and the smoothing clips its undershoots; 2 % covers both (seen:
-    # 0.05 % and 0.8 % after these two updates)
+    # the wear law's mass (the records, n × one cycle per update) against the mass of the
+    # region between the new and the worn profile turned round the axle, ρ 2π ∬ (r0 + z) dA:
+    # the deposit spreads each strip over 2π R_contact where the region has r0 + z of each
+    # point (~1 % apart at the flange root, z ≈ 4 mm on 445 mm), and the smoothing clips its
+    # undershoots; 2 % covers both (seen: 0.05 % and 0.8 % after these two updates)
     _, after, records = two_steps
     worn = LifecycleState.from_dict(after["loop"])
     sim = runner.simulation(_spec())
+    flange_areas = []
     for wheel in worn.wheels:
         recorded = sum(
             sum(w["mass_g"].values())
@@ -231,14 +232,20 @@ def test_recorded_mass_is_the_mass_missing_from_the_profile(two_steps: Any) -> N
             if w["wheel"] == wheel.name
         )
         split = tread_flange_split(
-            wheel, nominal_rolling_radius_mm=sim.mission.nominal_rolling_radius_mm
+            wheel,
+            new_points_mm=sim.new_wheel_points_mm,
+            nominal_rolling_radius_mm=sim.mission.nominal_rolling_radius_mm,
         )
         assert_allclose(split.total_mass_g, recorded, rtol=0.02)
-        # every point is tread or flange: the parts add up to ∫ d ds (trapezoid rule)
+        # two updates of 0.1 mm barely bend the profile: the region is ∫ d ds to first order
         s = arc_length_parameter(wheel.points_mm)
         total = float(np.trapezoid(wheel.cumulative_depth_mm, s))
-        assert_allclose(split.tread_area_mm2 + split.flange_area_mm2, total, rtol=1e-12)
-        assert split.flange_area_mm2 > 0.0 and split.tread_area_mm2 > 0.0
+        assert_allclose(split.tread_area_mm2 + split.flange_area_mm2, total, rtol=0.01)
+        assert split.tread_area_mm2 > 0.0
+        flange_areas.append(split.flange_area_mm2)
+    # one wheel's flange has worn (0.13 mm on ws1-right); the other's depth there is 5e-25 mm,
+    # which moves no point
+    assert max(flange_areas) > 0.0 and min(flange_areas) >= 0.0
 
 
 def test_steady_wear_scales_with_the_distance_run() -> None:

@@ -8,7 +8,10 @@ depth followed by a cubic smoothing spline on the updated profile. Here both fil
   triangular weights of the same second moment as the flat window of the given width (see
   :func:`triangular_average`);
 - the smoothing spline is :func:`scipy.interpolate.make_smoothing_spline` with its penalty set
-  from a cut-off length (see :func:`smoothing_penalty`).
+  from a cut-off length (see :func:`smoothing_penalty`), each point weighed by its control
+  volume;
+- the result is scaled to the increment's area, so the update removes the volume the wear
+  law deposited (:meth:`SmoothingUpdater.smooth`).
 
 Notes
 -----
@@ -29,6 +32,7 @@ from scipy.interpolate import make_smoothing_spline
 from profcon_core.lifecycle.loop import LifecycleDivergence
 from profcon_core.lifecycle.state import FloatArray
 from profcon_core.profiles import Profile, ProfileError
+from profcon_core.wear.depth import control_volume_edges
 
 
 def arc_length_parameter(points_mm: FloatArray) -> FloatArray:
@@ -94,8 +98,9 @@ def triangular_average(s_mm: FloatArray, values: FloatArray, window_mm: float) -
 def smoothing_penalty(s_mm: FloatArray, cutoff_length_mm: float) -> float:
     """Penalty ``lam`` of :func:`scipy.interpolate.make_smoothing_spline` for a cut-off length.
 
-    The smoothing spline minimises ``sum (y_i - f(s_i))² + lam ∫ f''² ds``. On points spaced
-    ``h`` apart the sum is about ``(1/h) ∫ (y - f)² ds``, so a sinusoid of wavenumber ``k`` is
+    The smoothing spline minimises ``sum w_i (y_i - f(s_i))² + lam ∫ f''² ds``, with ``w_i``
+    each point's control volume over the mean spacing ``h`` (:meth:`SmoothingUpdater.smooth`),
+    so the sum is about ``(1/h) ∫ (y - f)² ds`` on any spacing and a sinusoid of wavenumber ``k`` is
     passed with the factor ``1 / (1 + lam h k⁴)``: half is passed at the cut-off wavelength
     ``L = 2π (lam h)^(1/4)``, hence ``lam = (L / 2π)⁴ / h``. [mm³]
     """
@@ -132,19 +137,43 @@ class SmoothingUpdater:
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
 
     def smooth(self, s_mm: FloatArray, increment_mm: FloatArray) -> FloatArray:
-        """Return the smoothed, non-negative increment at the points. [mm]"""
+        """Return the smoothed, non-negative increment at the points. [mm]
+
+        The result removes the increment's area, ``Σ depth·Δs`` over the points' control
+        volumes (:func:`profcon_core.wear.depth.control_volume_edges`, the quadrature in
+        which the deposit conserves the wear law's mass), to round-off.
+
+        Notes
+        -----
+        The spline weighs each point by its control volume, so its fit term is
+        ``∫ (y - f)² ds`` on any spacing and, a constant having no curvature, its residuals
+        sum to zero in that quadrature: it keeps the area. Unit weights kept the points'
+        plain sum instead, which on the spacing of a deeply worn profile (the loop moves each
+        point along its normal: 0.25 to 1.9 mm apart at the bottom of the rig run's groove)
+        took up to 10 % of an update's area away. The moving average's sampling and the clip
+        of the undershoots (which added 0.1-0.8 % per update on the rig) are then balanced
+        by one factor, so the removed area is the deposited one.
+        """
+        widths = np.diff(control_volume_edges(s_mm))
         smoothed = triangular_average(s_mm, increment_mm, self.moving_average_window_mm)
         if self.smoothing_cutoff_mm > 0.0 and np.any(smoothed != 0.0):
             lam = smoothing_penalty(s_mm, self.smoothing_cutoff_mm)
-            smoothed = np.asarray(make_smoothing_spline(s_mm, smoothed, lam=lam)(s_mm))
+            weights = widths / float(np.mean(np.diff(s_mm)))  # 1 inside a uniform grid
+            spline = make_smoothing_spline(s_mm, smoothed, w=weights, lam=lam)
+            smoothed = np.asarray(spline(s_mm))
         # wear only removes material: the filters' small undershoots must not add any
-        return np.maximum(smoothed, 0.0)
+        smoothed = np.maximum(smoothed, 0.0)
+        removed = float(np.dot(widths, smoothed))
+        if removed > 0.0:  # a ratio of areas: positively homogeneous, as the loop needs
+            smoothed *= float(np.dot(widths, increment_mm)) / removed
+        return smoothed
 
     def removed_depth(self, points_mm: FloatArray, increment_mm: FloatArray) -> FloatArray:
         """Return the depth :meth:`__call__` would remove at each point (no update). [mm]
 
-        Positively homogeneous in ``increment_mm`` (the filters are linear and the clip at 0
-        commutes with a positive factor), so the loop can size the update on one mission.
+        Positively homogeneous in ``increment_mm`` (the filters are linear, the clip at 0
+        commutes with a positive factor and the area factor is a ratio), so the loop can size
+        the update on one mission.
         """
         increment = np.asarray(increment_mm, dtype=np.float64)
         if not np.any(increment != 0.0):

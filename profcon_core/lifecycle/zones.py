@@ -133,8 +133,11 @@ def tread_flange_split(
     apart on the new profile, were 1.9 mm apart after the 154 updates of
     ``examples/roller_rig_validation.json``), and ∫ depth ds on the worn profile counted the
     rig's removed mass 15-22 % high (0.6-1.1 % while the wear was 0.9 mm deep); on the new
-    profile's points it counted 4-6 % low, the normals having turned. This region agrees with
-    the wear law's recorded masses to 0.9 % and 0.1 % on that run.
+    profile's points it counted 4-6 % low, the normals having turned. This region agreed with
+    the wear law's recorded masses to 0.9 % and 0.1 % on that run, and to 0.2 % and 0.1 %
+    since the update keeps the deposited area
+    (:meth:`profcon_core.lifecycle.update.SmoothingUpdater.smooth`; the rest is the deposit's
+    contact radius against each point's r0 + z).
     """
     if not math.isfinite(boundary_y_mm):
         raise ValueError(f"boundary_y_mm must be finite, got {boundary_y_mm!r}")

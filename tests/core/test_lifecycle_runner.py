@@ -95,7 +95,9 @@ def test_the_datum_ordinate_falls_by_the_wear_at_the_datum(two_steps: Any) -> No
     # 0.3 mm worn off along the normal over the tread (the update's own smoothing included)
     tread = np.where(np.abs(new.points_mm[:, 0]) < 25.0, 0.3, 0.0)
     points, removed = sim.updater(new.points_mm, tread)
-    assert removed[np.argmin(np.abs(new.points_mm[:, 0]))] == pytest.approx(0.3, rel=1e-6)
+    # the update keeps the deposit's area: the undershoots of the box's edges, clipped at 0,
+    # are paid for by the whole box, 2.3e-4 of its 50 mm at 0.3 mm (seen): rel 5e-4
+    assert removed[np.argmin(np.abs(new.points_mm[:, 0]))] == pytest.approx(0.3, rel=5e-4)
     worn = sim.measure(type(new)(new.name, points, removed)).datum_z_mm
     assert worn == pytest.approx(z_new - 0.3, rel=1e-3)
     assert all(row["datum_z_mm"] <= z_new for row in records[-1]["wheels"])

@@ -13,6 +13,7 @@ from profcon_core.lifecycle.update import (
     triangular_average,
 )
 from profcon_core.profiles import builtin
+from profcon_core.wear.depth import control_volume_edges
 
 
 @pytest.fixture(scope="module")
@@ -126,3 +127,33 @@ def test_a_profile_ripple_that_the_wear_levels_decays_through_the_updates() -> N
     start = np.max(np.abs(ripple[inner]))
     assert np.max(np.abs(r[inner])) < 0.75 * start
     assert np.max(np.abs(r_flat[inner])) > 2.0 * start
+
+
+@pytest.mark.parametrize("spacing", ["uniform", "parted"])
+def test_the_update_removes_the_deposited_area(spacing: str) -> None:
+    # The deposit conserves the wear law's mass in the control-volume quadrature: Σ depth·Δs
+    # over the points' control volumes is Σ strip depth·Δη = mass / (ρ 2π R)
+    # (wear.depth.deposit_strips, tested there), so the update must remove that area, to
+    # round-off, whatever the filters do to its shape. "parted": the points of a worn groove
+    # as the loop leaves them, moved along their normals (0.25 mm apart on the new profile,
+    # up to 1.9 mm at the bottom of the rig run's groove after 10,500 km); the spline's unit
+    # weights took 2.1 % of this deposit's area away. "uniform": a narrow spike, whose
+    # undershoots the clip at 0 cut off (1.4 % added).
+    profile = builtin("s1002")
+    points = np.asarray(profile.resample(0.25))
+    if spacing == "parted":
+        s = arc_length_parameter(points)
+        centre = float(np.interp(-21.0, points[:, 0], s))
+        # stretch the arc-length spacing 7-fold over a 3 mm wide band round the groove
+        stretch = 1.0 + 6.0 * np.exp(-(((s - centre) / 1.5) ** 2))
+        t = np.concatenate(([0.0], np.cumsum(stretch[1:] * np.diff(s))))
+        points = np.asarray(profile.evaluate(t * s[-1] / t[-1]))
+    s = arc_length_parameter(points)
+    y = points[:, 0]
+    deposit = 0.1 * np.exp(-(((y + 21.0) / 1.5) ** 2))
+    if spacing == "uniform":
+        deposit = np.where(np.abs(y - 12.0) < 0.3, 0.1, 0.0)
+    widths = np.diff(control_volume_edges(s))
+    _, removed = SmoothingUpdater()(points, deposit)
+    assert np.dot(widths, removed) == pytest.approx(np.dot(widths, deposit), rel=1e-12)
+    assert np.all(removed >= 0.0)

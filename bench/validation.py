@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import hashlib
 import json
 import math
 import time
@@ -170,8 +171,32 @@ def rig_case() -> Case | None:
     return Case("rig", "BU300 roller rig, single ETR500 wheelset", _example(path.name))
 
 
-def run_case(case: Case, work: Path, threads: int) -> Path:
-    """Run (or continue) one case with ``profcon simulate``; return its output directory."""
+def core_sources_digest(package: Path = ROOT / "profcon_core") -> str:
+    """Return a digest (16 hex digits) of the core's sources and data files.
+
+    A run of the report continues only on the code that began it (:func:`run_case`): the
+    kernels' digest (``provenance.environment``) does not see a change to the loop, and a
+    report once mixed a run begun by one version of the profile update with updates of
+    another (166 rig updates where a straight run took 154).
+    """
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*")):
+        if path.suffix in (".py", ".csv", ".json") and "__pycache__" not in path.parts:
+            digest.update(path.relative_to(package).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def run_case(
+    case: Case, work: Path, threads: int, *, resume_other_code: bool = False
+) -> Path:
+    """Run (or continue) one case with ``profcon simulate``; return its output directory.
+
+    A run continues where it stopped when only its stop rules (or name) changed and the
+    core's code is the one that began it (:func:`core_sources_digest`); otherwise the case
+    starts afresh. ``resume_other_code`` continues a run begun by other code: only for a
+    change that cannot alter what the run has computed so far (say so in the report).
+    """
     from app.simulate_cli import SimulationDiverged, simulate
     from app.spec import version_1_document
     from profcon_core.lifecycle import runner
@@ -179,17 +204,28 @@ def run_case(case: Case, work: Path, threads: int) -> Path:
     out = work / case.name
     out.mkdir(parents=True, exist_ok=True)
     spec_path = out / "spec.json"
+    code_path = out / "core_sources_digest.txt"
     spec_text = json.dumps(case.spec, indent=2) + "\n"
+    code = core_sources_digest()
+    same_code = code_path.exists() and code_path.read_text("utf-8").strip() == code
     # a run goes on where it stopped when only its stop rules (or name) changed, also when
     # its SPEC moved to version 2 with the same physics (profcon simulate resumes it so)
-    resume = spec_path.exists() and all(
-        key in runner.RESUMABLE_CHANGES
-        for key in runner.spec_changes(
-            version_1_document(json.loads(spec_path.read_text("utf-8"))),
-            version_1_document(case.spec),
+    resume = (
+        spec_path.exists()
+        and (same_code or resume_other_code)
+        and all(
+            key in runner.RESUMABLE_CHANGES
+            for key in runner.spec_changes(
+                version_1_document(json.loads(spec_path.read_text("utf-8"))),
+                version_1_document(case.spec),
+            )
         )
     )
     spec_path.write_text(spec_text, encoding="utf-8")
+    if not resume or same_code:
+        code_path.write_text(code + "\n", encoding="utf-8")
+    else:  # continued on other code: the digest names no one version of the run
+        code_path.write_text("mixed\n", encoding="utf-8")
     started = time.perf_counter()
     try:
         # a SPEC whose physics changed, or a run with no checkpoint, starts the case afresh
@@ -861,6 +897,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--work", type=Path, default=WORK, help="run directory")
     parser.add_argument("--report-only", action="store_true", help="do not run, only report")
     parser.add_argument("--only", default="", help="comma-separated case names to run")
+    parser.add_argument(
+        "--resume-other-code",
+        action="store_true",
+        help="continue runs begun by other code of profcon_core (by default they start "
+        "afresh): only for a change that cannot alter what they have computed",
+    )
     args = parser.parse_args(argv)
     cases = service_cases(args.life_km, args.base_km, args.spread_km)
     rig = rig_case()
@@ -871,7 +913,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     for case in cases:
         out = args.work / case.name / "run"
         if not args.report_only and (not wanted or case.name in wanted):
-            out = run_case(case, args.work, args.threads)
+            out = run_case(
+                case, args.work, args.threads, resume_other_code=args.resume_other_code
+            )
         if (out / "summary.json").exists():
             outs[case.name] = out
     PLOTS.mkdir(parents=True, exist_ok=True)

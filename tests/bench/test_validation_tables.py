@@ -67,3 +67,40 @@ def test_the_mass_table_sums_whole_intervals_by_regime() -> None:
     assert figures["c"] == [pytest.approx([1000.0, 0.0, 200.0])] * 3
     assert "1200 (1000 / 0 / 200)" in lines[-2]
     assert mass_interval_table([_run(records[:5])]) == ([], {})  # 62,500 km: too short
+
+
+def test_a_run_continues_only_on_the_code_that_began_it(
+    tmp_path: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a report once mixed a rig run begun by one version of the profile update with updates
+    # of another (166 updates where a straight run took 154); the kernels' digest did not see
+    # the change, which was to the loop
+    import app.simulate_cli
+    import bench.validation
+
+    calls: list[bool] = []
+    monkeypatch.setattr(
+        app.simulate_cli, "simulate", lambda *_args, resume, **_: calls.append(resume)
+    )
+    case = Case("c", "a case", {"mission": {"track": {"builtin": "direttissima"}}})
+    code = {"digest": "aaaa"}
+    monkeypatch.setattr(bench.validation, "core_sources_digest", lambda: code["digest"])
+    for digest in ("aaaa", "aaaa", "bbbb", "bbbb"):
+        code["digest"] = digest
+        bench.validation.run_case(case, tmp_path, threads=1)
+    bench.validation.run_case(case, tmp_path, threads=1, resume_other_code=True)
+    code["digest"] = "cccc"
+    bench.validation.run_case(case, tmp_path, threads=1, resume_other_code=True)
+    bench.validation.run_case(case, tmp_path, threads=1)  # "mixed" names no code
+    assert calls == [False, True, False, True, True, True, False]
+    assert (tmp_path / "c" / "core_sources_digest.txt").read_text().strip() == "cccc"
+
+
+def test_the_core_digest_sees_a_change_to_the_loop(tmp_path: Any) -> None:
+    from bench.validation import core_sources_digest
+
+    (tmp_path / "lifecycle").mkdir()
+    (tmp_path / "lifecycle" / "update.py").write_text("a = 1\n")
+    before = core_sources_digest(tmp_path)
+    (tmp_path / "lifecycle" / "update.py").write_text("a = 2\n")
+    assert core_sources_digest(tmp_path) != before

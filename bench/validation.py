@@ -187,9 +187,7 @@ def core_sources_digest(package: Path = ROOT / "profcon_core") -> str:
     return digest.hexdigest()[:16]
 
 
-def run_case(
-    case: Case, work: Path, threads: int, *, resume_other_code: bool = False
-) -> Path:
+def run_case(case: Case, work: Path, threads: int, *, resume_other_code: bool = False) -> Path:
     """Run (or continue) one case with ``profcon simulate``; return its output directory.
 
     A run continues where it stopped when only its stop rules (or name) changed and the
@@ -913,9 +911,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     for case in cases:
         out = args.work / case.name / "run"
         if not args.report_only and (not wanted or case.name in wanted):
-            out = run_case(
-                case, args.work, args.threads, resume_other_code=args.resume_other_code
-            )
+            out = run_case(case, args.work, args.threads, resume_other_code=args.resume_other_code)
         if (out / "summary.json").exists():
             outs[case.name] = out
     PLOTS.mkdir(parents=True, exist_ok=True)

@@ -409,7 +409,8 @@ def weighted_to_case(run: DynamicsResult, case: MissionCase) -> DynamicsResult:
     steps, so its rows roll one output step (and the rounding) more than the case: 0.1 % more
     wear than its share of the line on the Direttissima's cases, 0.27 % on quick.json's. Its
     share is scaled so that the rows times the share roll ``case.share × case.length_m``, as
-    the rig weights its steady parts (:meth:`~profcon_core.lifecycle.rig.RollerRigMission.steady_part`).
+    the rig weights its steady parts
+    (:meth:`~profcon_core.lifecycle.rig.RollerRigMission.steady_part`).
     """
     rolled_m = run.contact.shape[0] * run.output_step_s * run.speed_m_per_s
     return dataclasses.replace(run, share=case.share * case.length_m / rolled_m)

@@ -237,9 +237,9 @@ def test_a_case_run_stands_for_the_case_length_in_the_wear(length_m: float) -> N
     # rows rolled one output step more than the case (+0.1 % of the Direttissima's wear,
     # +0.27 % of quick.json's). Weighted, they roll the case's share of its length exactly.
     from profcon_core.dynamics import build_vehicle_model
-    from profcon_core.reference.conical_wheelset import conical_contact_table
     from profcon_core.dynamics.simulate import simulate_case
     from profcon_core.lifecycle.mission import weighted_to_case
+    from profcon_core.reference.conical_wheelset import conical_contact_table
     from profcon_core.vehicle import vehicle_preset
 
     case = MissionCase("tangent", (TrackSection("tangent", length_m),), 40.0, share=0.25)

@@ -133,6 +133,11 @@ class DynamicsResult:
     converged : bool
         True for every returned result: a run whose state becomes non-finite raises
         ``RuntimeError`` instead.
+    row_distance_m : ndarray, shape (n_out,), or None
+        Distance of rolling each output row stands for in the wear (:meth:`active_contacts`);
+        None (as simulated): ``output_step_s × speed_m_per_s`` each, the rectangle rule, which
+        suits a window of rows; a whole run is weighted by
+        :func:`profcon_core.lifecycle.mission.weighted_to_case`. [m]
     """
 
     name: str
@@ -153,6 +158,7 @@ class DynamicsResult:
     method: str
     converged: bool
     extra: dict[str, Any] = field(default_factory=dict)
+    row_distance_m: FloatArray | None = None
 
     def output(self, name: str) -> FloatArray:
         """One field of :attr:`contact` by name (see :data:`CONTACT_OUTPUTS`)."""
@@ -169,8 +175,8 @@ class DynamicsResult:
         dict of str to ndarray
             ``row``, ``wheelset``, ``wheel`` (0 left, 1 right), ``slot`` (int) and every field
             of :data:`CONTACT_OUTPUTS` except ``active``, plus ``distance_rolled_m``: the
-            distance the contact stands for (output step × speed; the wear weight). Units as
-            in :data:`CONTACT_OUTPUTS`.
+            distance the contact stands for (its row's :attr:`row_distance_m`, by default
+            output step × speed; the wear weight). Units as in :data:`CONTACT_OUTPUTS`.
 
         Notes
         -----
@@ -194,7 +200,16 @@ class DynamicsResult:
         for k, name in enumerate(CONTACT_OUTPUTS):
             if name != "active":
                 out[name] = self.contact[..., k][active]
-        out["distance_rolled_m"] = np.full(index[0].size, self.output_step_s * self.speed_m_per_s)
+        if self.row_distance_m is None:
+            per_row = np.full(self.contact.shape[0], self.output_step_s * self.speed_m_per_s)
+        else:
+            per_row = np.asarray(self.row_distance_m, dtype=np.float64)
+            if per_row.shape != (self.contact.shape[0],):
+                raise ValueError(
+                    f"row_distance_m has shape {per_row.shape}; the run has "
+                    f"{self.contact.shape[0]} rows"
+                )
+        out["distance_rolled_m"] = per_row[index[0]]
         return out
 
     @property
@@ -498,7 +513,8 @@ def _run(
     _check_positive("friction_coefficient", friction)
     _check_positive("speed_m_per_s", speed, allow_zero=True)
     n_every = max(1, int(round(output_step_s / step_s)))
-    n_steps = int(math.ceil(duration_s / step_s / n_every)) * n_every
+    # whole output steps to cover the duration; a round-off above a whole number is none
+    n_steps = int(math.ceil(duration_s / step_s / n_every - 1e-9)) * n_every
     n_out = n_steps // n_every + 1
     nx = model.n_states
     if initial_state is None:
@@ -879,7 +895,8 @@ def _run_with_shortcut(
         pieces.append(filler)
         skipped += (times[-1] - t) * v
         t = float(times[-1])
-    if t < duration and (not pieces or pieces[-1].converged):
+    # the pieces' times add up with round-off: 15.000000000000002 s of a 15 s case ran a row on
+    if duration - t > 1e-9 * out_dt and (not pieces or pieces[-1].converged):
         part = _run(
             case.name,
             model,

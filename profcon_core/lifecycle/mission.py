@@ -401,19 +401,24 @@ class WearMission(MissionSettings):
 
 
 def weighted_to_case(run: DynamicsResult, case: MissionCase) -> DynamicsResult:
-    """Return ``run`` with its share set so that its output rows roll the case's length.
+    """Return ``run`` with its output rows weighted to integrate its wear over the case.
 
-    Each output row stands for one output step of rolling, ``output_step_s × speed``
-    (:meth:`~profcon_core.dynamics.simulate.DynamicsResult.active_contacts`). A run has a row at
-    each end of its time, 0 and T, and T is the case's duration rounded up to whole output
-    steps, so its rows roll one output step (and the rounding) more than the case: 0.1 % more
-    wear than its share of the line on the Direttissima's cases, 0.27 % on quick.json's. Its
-    share is scaled so that the rows times the share roll ``case.share × case.length_m``, as
-    the rig weights its steady parts
-    (:meth:`~profcon_core.lifecycle.rig.RollerRigMission.steady_part`).
+    The rows sample the run at times 0 … T, one output step apart, T the case's duration
+    rounded up to whole output steps: N + 1 rows over N steps. Each row stood for one output
+    step of rolling (the rectangle rule, right for a window of rows, as the rig's steady
+    part), which counted the rows at both ends in full: one output step more than the case
+    (its rows rolled 0.1 % more than the line on the Direttissima's cases, 0.4 % on
+    quick.json's). Here the rows take the trapezoidal rule's weights, half at each end, scaled
+    so that they roll the case's length: ``case.length_m / N`` each, half that at the ends
+    (:attr:`~profcon_core.dynamics.simulate.DynamicsResult.row_distance_m`). [m]
     """
-    rolled_m = run.contact.shape[0] * run.output_step_s * run.speed_m_per_s
-    return dataclasses.replace(run, share=case.share * case.length_m / rolled_m)
+    rows = run.contact.shape[0]
+    if rows < 2:
+        weights = np.full(rows, case.length_m)
+    else:
+        weights = np.full(rows, case.length_m / (rows - 1))
+        weights[[0, -1]] *= 0.5
+    return dataclasses.replace(run, row_distance_m=weights)
 
 
 def _check_front_back_symmetric(vehicle: VehicleModel) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -230,26 +231,52 @@ def test_rotated_cosine_sum_equals_the_direct_sum() -> None:
     assert_allclose(a_uniform, a_uneven[:-1], rtol=0, atol=1e-14)
 
 
-@pytest.mark.parametrize("length_m", [30.0, 31.7])
-def test_a_case_run_stands_for_the_case_length_in_the_wear(length_m: float) -> None:
-    # A run has output rows at both ends of its time (0 and the duration rounded up to whole
-    # output steps), and each row stands for one output step of rolling: unweighted, a case's
-    # rows rolled one output step more than the case (+0.1 % of the Direttissima's wear,
-    # +0.27 % of quick.json's). Weighted, they roll the case's share of its length exactly.
+def _tangent_run(length_m: float) -> tuple[Any, MissionCase]:
     from profcon_core.dynamics import build_vehicle_model
     from profcon_core.dynamics.simulate import simulate_case
-    from profcon_core.lifecycle.mission import weighted_to_case
     from profcon_core.reference.conical_wheelset import conical_contact_table
     from profcon_core.vehicle import vehicle_preset
 
     case = MissionCase("tangent", (TrackSection("tangent", length_m),), 40.0, share=0.25)
     model = build_vehicle_model(vehicle_preset("manchester-coach"))
     table = conical_contact_table(conicity=0.15, flange_clearance_mm=7.0)
-    run = simulate_case(model, table, case, step_s=2e-3, output_step_s=0.05)
+    return simulate_case(model, table, case, step_s=2e-3, output_step_s=0.05), case
+
+
+@pytest.mark.parametrize("length_m", [30.0, 31.7])
+def test_a_case_run_rolls_the_case_length_in_the_wear(length_m: float) -> None:
+    # A run has output rows at both ends of its time (0 and the duration rounded up to whole
+    # output steps), and each row stood for one output step of rolling: a case's rows rolled
+    # one output step (and the rounding) more than the case. Weighted, they roll its length.
+    from profcon_core.lifecycle.mission import weighted_to_case
+
+    run, case = _tangent_run(length_m)
     flat = weighted_to_case(run, case).active_contacts()
     one_wheel = (flat["wheelset"] == 0) & (flat["wheel"] == 0)
-    rows = np.unique(flat["row"][one_wheel]).size
-    assert rows == run.contact.shape[0] > length_m / (0.05 * 40.0)  # a contact in every row
-    rolled = rows * 0.05 * 40.0 * weighted_to_case(run, case).share
-    assert rolled == pytest.approx(0.25 * length_m, rel=1e-12)
-    assert rows * 0.05 * 40.0 * run.share > 0.25 * length_m * 1.05  # the bias it corrects
+    assert np.unique(flat["row"][one_wheel]).size == run.contact.shape[0]  # a contact each row
+    assert flat["distance_rolled_m"][one_wheel].sum() == pytest.approx(length_m, rel=1e-12)
+    unweighted = run.active_contacts()["distance_rolled_m"][one_wheel].sum()
+    assert unweighted > length_m + 0.05 * 40.0 - 1e-9  # the bias the weighting corrects
+    assert weighted_to_case(run, case).share == run.share == case.share
+
+
+def test_the_case_weights_integrate_a_piecewise_linear_wear_rate_exactly() -> None:
+    # The trapezoidal rule is exact for a rate linear between the rows: on rows s_i = i h over
+    # [0, L] (L = 30 m, 15 steps of 2 m), a rate that starts at s = 10 m, as on a curve after
+    # a tangent, f = max(0, s - 10 m), integrates to 20²/2 = 200. The rows counted as whole
+    # steps gave 220 (+10 %), and scaled to the case's length only, 206.25 (+3 %).
+    from profcon_core.dynamics.simulate import CONTACT_OUTPUTS
+    from profcon_core.lifecycle.mission import weighted_to_case
+
+    run, case = _tangent_run(30.0)
+    s_m = np.arange(run.contact.shape[0]) * 0.05 * 40.0
+    assert s_m[-1] == pytest.approx(30.0)
+    rate = np.maximum(0.0, s_m - 10.0)  # any per-row quantity: the wear is linear in rows
+    contact = run.contact.copy()
+    contact[:, 0, 0, :, CONTACT_OUTPUTS.index("normal_force_n")] = rate[:, None]
+    weighted = weighted_to_case(dataclasses.replace(run, contact=contact), case)
+    flat = weighted.active_contacts()
+    mine = (flat["wheelset"] == 0) & (flat["wheel"] == 0)
+    assert mine.sum() == run.contact.shape[0]  # one contact a row: the rate counted once
+    total = float(np.sum(flat["distance_rolled_m"][mine] * flat["normal_force_n"][mine]))
+    assert total == pytest.approx(20.0**2 / 2.0, rel=1e-12)

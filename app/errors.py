@@ -8,10 +8,11 @@ import re
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
+from sqlalchemy.exc import DBAPIError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.db.engine import database_unavailable
 from app.problems import ProblemError
 from app.spec import field_path, problem_loc, problem_message
 
@@ -126,20 +127,6 @@ def install_handlers(app: FastAPI) -> None:
             type_="/problems/internal-error",
         )
         return problem_response(problem, request)
-
-
-def database_unavailable(error: BaseException) -> bool:
-    """Whether ``error`` says the database cannot be reached (not that a query is wrong).
-
-    Connection refused or lost, a SQLite file that cannot be opened or is locked, a closed
-    connection, or no connection free in the pool: a 503, worth retrying. Other database
-    errors (a wrong query, a constraint) are bugs: 500.
-    """
-    if isinstance(error, PoolTimeoutError):
-        return True
-    if isinstance(error, DBAPIError):
-        return error.connection_invalidated or isinstance(error, OperationalError | InterfaceError)
-    return False
 
 
 def _unavailable(request: Request, error: Exception) -> ProblemResponse:

@@ -25,7 +25,14 @@ import typer
 from pydantic import ValidationError
 
 from app.json_text import RepeatedKeyError, line_of_field, loads_strict
-from app.spec import field_path, parse_spec, problem_loc, problem_message, version_1_document
+from app.spec import (
+    field_parts,
+    field_path,
+    parse_spec,
+    problem_loc,
+    problem_message,
+    version_1_document,
+)
 
 
 class SpecFileError(Exception):
@@ -99,7 +106,7 @@ def read_spec(path: Path) -> dict[str, Any]:
         for problem in error.errors():
             loc = problem_loc(problem)
             where = field_path(loc) if loc else "(document)"
-            line = line_of_field(text, where.split(".")) if loc else 1
+            line = line_of_field(text, field_parts(loc)) if loc else 1
             lines.append(f"  {path}:{line}: {where}: {problem_message(problem)}")
         raise SpecFileError("\n".join(lines)) from error
     document = spec.model_dump(mode="json")

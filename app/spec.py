@@ -321,6 +321,10 @@ class VehicleParameters(_Strict):
                 raise FieldValueError(
                     (name,), f"vehicle parameter {name!r} must be > 0, got {value!r}"
                 )
+            if value < 0.0:  # a height above the rail may be 0, not below it
+                raise FieldValueError(
+                    (name,), f"vehicle parameter {name!r} must be >= 0, got {value!r}"
+                )
         return overrides
 
     @field_validator("wheel_radius_m")
@@ -1297,6 +1301,11 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
     ``id``, ...) that follow a reference field are removed, so the path names real fields:
     ``mission.track.sections.0.speed_kmh``.
     """
+    return ".".join(field_parts(loc)) or "body"
+
+
+def field_parts(loc: tuple[Any, ...] | list[Any]) -> list[str]:
+    """Return the parts of :func:`field_path`, one per key (a key may hold a dot)."""
     parts = [str(p) for p in loc]
     if parts and parts[0] == "body":
         parts = parts[1:]
@@ -1308,7 +1317,7 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
         if part in _REFERENCE_TAGS and i > 0 and parts[i - 1] in _REFERENCE_FIELDS:
             continue
         cleaned.append(part)
-    return ".".join(cleaned) or "body"
+    return cleaned
 
 
 def problem_message(problem: Mapping[str, Any]) -> str:

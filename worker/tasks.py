@@ -15,10 +15,11 @@ from typing import Any
 
 from celery import Celery, signals
 from sqlalchemy import Engine
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import DBAPIError
+from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.orm import Session, configure_mappers, sessionmaker
 
-from app.db.engine import make_engine, make_session_factory
+from app.db.engine import database_unavailable, make_engine, make_session_factory
 from app.jobs.dispatch import SIMULATE_TASK, send_simulate
 from app.jobs.execute import (
     JobLimits,
@@ -70,13 +71,15 @@ def _committed_iterations(factory: sessionmaker[Session], job_id: str) -> int | 
     for delay in (*CONTINUATION_READ_DELAYS_S, None):
         try:
             return iterations_done(factory, job_id)
-        except OperationalError as error:
+        except (DBAPIError, PoolTimeoutError) as error:
+            if not database_unavailable(error):
+                raise
             if delay is None:
                 log.warning(
                     "job %s: database unreachable after its iteration (%r); a reaper will "
                     "dispatch it again",
                     job_id,
-                    error.orig,
+                    getattr(error, "orig", None) or error,
                 )
                 return None
             time.sleep(delay)
@@ -120,13 +123,17 @@ def register(app: Celery, settings: Settings) -> None:
                 limits=limits,
                 after_iteration=after_iteration,
             )
-        except OperationalError as error:
+        except (DBAPIError, PoolTimeoutError) as error:
+            # the database down (as the API's 503 sees it), not a wrong query: retried
+            if not database_unavailable(error):
+                raise
             if self.request.retries >= MAX_RETRIES:
+                cause = getattr(error, "orig", None) or error
                 problem = {
                     "type": "/problems/infrastructure-error",
                     "title": "Simulation failed",
                     "status": 500,
-                    "detail": f"database error after {MAX_RETRIES} retries: {error.orig!r}",
+                    "detail": f"database error after {MAX_RETRIES} retries: {cause!r}",
                 }
                 fail_job(factory, job_id, problem)
                 return "failed"

@@ -37,7 +37,8 @@ PageToken = Annotated[str | None, Query(max_length=200, description="Cursor from
 def problems(*codes: int) -> dict[int | str, dict[str, Any]]:
     """Return OpenAPI ``responses`` documenting problem+json answers for ``codes``."""
     descriptions = {
-        400: "Bad request: a body that is not JSON, or a page token this API did not issue.",
+        400: "Bad request: a body that is not JSON, or a page token this API did not issue "
+        "for this list (another list's, or this list's under another filter).",
         401: "No API key, or not a valid one.",
         404: "No such resource for this owner (other owners' resources are 404 too).",
         405: "Read-only resource.",
@@ -45,6 +46,8 @@ def problems(*codes: int) -> dict[int | str, dict[str, Any]]:
         409: "Conflict: the resource is used by a job, or the job is in the wrong state.",
         412: "If-Match does not match the current ETag.",
         413: "Request body too large.",
+        415: "A request body in a content coding (Content-Encoding): bodies are taken "
+        "unencoded only (Accept-Encoding: identity).",
         422: "Validation error; `errors[].field` names each failing field.",
         429: "Too many queued or running jobs for this owner; see Retry-After.",
         501: "Not implemented yet.",
@@ -62,8 +65,9 @@ def problems(*codes: int) -> dict[int | str, dict[str, Any]]:
     }
 
 
-STANDARD = (400, 401, 413, 422, 503)
-"""Problems any authenticated route can answer (503: the database is unreachable)."""
+STANDARD = (400, 401, 413, 415, 422, 503)
+"""Problems any authenticated route can answer (503: the database is unreachable; 413 and 415
+to a body, which the middleware checks before routing)."""
 
 
 class StrictJSONRoute(APIRoute):

@@ -102,12 +102,25 @@ class BodySizeLimit:
                 await _send_413(send, self.max_bytes, path)
 
 
+def _has_content(headers: list[tuple[bytes, bytes]]) -> bool:
+    """Whether a request carries content: a Content-Length above 0, or Transfer-Encoding."""
+    for name, value in headers:
+        if name == b"transfer-encoding":
+            return True
+        if name == b"content-length" and value.strip() not in (b"", b"0"):
+            return True
+    return False
+
+
 class IdentityContentOnly:
     """Answer 415 problem+json to a request body in a content coding (gzip, ...).
 
     The API reads bodies as they come: a gzip body was parsed as JSON and refused as
     malformed, which hid the cause. RFC 9110 section 15.5.16: an unsupported content coding
-    is a 415, with ``Accept-Encoding`` saying which codings the server takes (none here).
+    is a 415, with ``Accept-Encoding`` saying which codings the server takes (none here). A
+    request without content (a GET) has no coded representation to refuse, and its header
+    is ignored; the answer to one with content closes the connection, as the 413 does, so
+    the server does not read on through a body it refused.
     """
 
     def __init__(self, app: ASGIApp) -> None:
@@ -115,10 +128,11 @@ class IdentityContentOnly:
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         """Refuse a coded body before the app reads it."""
-        if scope["type"] == "http":
+        headers = scope.get("headers", []) if scope["type"] == "http" else []
+        if _has_content(headers):
             codings = [
                 coding.strip().lower()
-                for name, value in scope.get("headers", [])
+                for name, value in headers
                 if name == b"content-encoding"
                 for coding in value.decode("latin-1").split(",")
             ]
@@ -132,7 +146,8 @@ class IdentityContentOnly:
                     "bodies unencoded (identity) only",
                     "instance": str(scope.get("path", "")),
                 }
-                await _send_problem(send, problem, [(b"accept-encoding", b"identity")])
+                extra = [(b"accept-encoding", b"identity"), (b"connection", b"close")]
+                await _send_problem(send, problem, extra)
                 return
         await self.app(scope, receive, send)
 

@@ -96,6 +96,12 @@ def decode_cursor(token: str | None, listing: str) -> str | None:
     except (ValueError, UnicodeDecodeError) as error:
         raise _bad_page_token() from error
     token_listing, separator, last_id = value.partition(_CURSOR_SEPARATOR)
+    if not separator and value.isprintable() and "_" in value:
+        # an id alone: the form of the tokens before they named their list
+        raise _bad_page_token(
+            "page_token is of an earlier version of this API, which named no list: start the "
+            "list again without it"
+        )
     if (
         not separator
         or not last_id

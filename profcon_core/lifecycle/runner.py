@@ -18,6 +18,7 @@ import dataclasses
 import functools
 import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -193,7 +194,10 @@ def vehicle_from_spec(document: Mapping[str, Any]) -> VehicleParameters:
     try:
         vehicle = base.with_changes(**changes)
     except (TypeError, ValueError) as error:
-        raise SpecError(f"vehicle: {error}") from error
+        # name the field that set the parameter the model refuses, if one did
+        named = re.search(r"VehicleParameters\.(\w+)", str(error))
+        field = given.get(named.group(1), "vehicle") if named else "vehicle"
+        raise SpecError(f"{field}: {error}") from error
     radius_field = given.get("nominal_rolling_radius_m")
     if radius_field is not None and vehicle.nominal_rolling_radius_m < MIN_WHEEL_RADIUS_M:
         raise SpecError(

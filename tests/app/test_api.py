@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import gzip
 import json
 import math
@@ -204,6 +205,12 @@ def test_what_only_the_core_can_check_is_422_at_submission(
             "vehicle.overrides.bogie_semi_wheelbase",
         ),
         ({"vehicle": {"overrides": {"wheelset.mass": 1.0}}}, "vehicle.overrides.wheelset.mass"),
+        # a height may be 0 (the schema's rule), not below the rail (the core's): it said
+        # "vehicle"
+        (
+            {"vehicle": {"overrides": {"carbody_cg_height_m": -0.5}}},
+            "vehicle.overrides.carbody_cg_height_m",
+        ),
         ({"vehicle": {"wheelbase_m": 25.0}}, "vehicle.wheelbase_m"),
         ({"vehicle": {"bogie_pivot_distance_m": 2.0}}, "vehicle.bogie_pivot_distance_m"),
         ({"numerics": {"step_s": 0.002, "output_step_s": 0.003}}, "numerics.output_step_s"),
@@ -219,6 +226,7 @@ def test_what_only_the_core_can_check_is_422_at_submission(
         "track-samples-on-ideal-track",
         "unknown-override",
         "override-with-a-dot",
+        "height-below-the-rail",
         "wheelbase-over-the-pivots",
         "pivots-under-the-wheelbase",
         "output-step-not-a-multiple",
@@ -334,6 +342,22 @@ def test_a_coded_body_is_415_not_malformed_json(api: Api, coding: str) -> None:
     assert problem["type"] == "/problems/unsupported-content-encoding", problem
     assert response.headers["accept-encoding"] == "identity"
     assert api.client.get("/api/v1/simulations", headers=api.headers()).json()["items"] == []
+
+
+def test_a_request_without_content_ignores_its_content_encoding(api: Api) -> None:
+    # a GET has no coded representation to refuse (RFC 9110 section 8.4); it was a 415 (a
+    # review), and the 415 to a body closes the connection, as the 413 does
+    headers = {**api.headers(), "Content-Encoding": "gzip"}
+    assert api.client.get("/api/v1/simulations", headers=headers).status_code == 200
+    assert api.client.get("/healthz", headers={"Content-Encoding": "gzip"}).status_code == 200
+    coded = api.client.post("/api/v1/simulations", content=b"x", headers=headers)
+    assert coded.status_code == 415 and coded.headers["connection"] == "close"
+    assert (
+        "415"
+        in api.client.get("/openapi.json").json()["paths"]["/api/v1/simulations"]["post"][
+            "responses"
+        ]
+    )
 
 
 def test_an_identity_coded_body_is_read(api: Api) -> None:
@@ -535,6 +559,12 @@ def test_a_page_token_continues_only_the_list_that_returned_it(api: Api) -> None
         problem = _problem(api.client.get(path, params=params, headers=h), 400)
         assert problem["type"] == "/problems/bad-page-token", problem
         assert "continues the list" in problem["detail"], problem
+    # a token of the earlier form (the id alone) is told so, not called foreign
+    earlier = base64.urlsafe_b64encode(queued["items"][0]["id"].encode()).decode().rstrip("=")
+    problem = _problem(
+        api.client.get("/api/v1/simulations", params={"page_token": earlier}, headers=h), 400
+    )
+    assert "earlier version" in problem["detail"], problem
     again = api.client.get(
         "/api/v1/simulations",
         params={"page_size": 1, "status": "queued", "page_token": queued["next_page_token"]},

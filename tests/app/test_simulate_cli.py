@@ -229,6 +229,19 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
     assert f"{path}:{first_section}: mission.track.sections.0.length_m:" in result.output
 
 
+def test_a_key_with_a_dot_is_named_with_its_own_line(tmp_path: Path) -> None:
+    # the key stays one part of the path: split at its dot, the line was the object's
+    spec = json.loads((REPO / "examples" / "quick.json").read_text())
+    spec["vehicle"] = {"base_preset": "etr500-like", "overrides": {"wheelset.mass": 1.0}}
+    path = tmp_path / "dotted.json"
+    text = json.dumps(spec, indent=2)
+    path.write_text(text)
+    line = 1 + next(i for i, row in enumerate(text.splitlines()) if '"wheelset.mass"' in row)
+    result = runner.invoke(cli, ["simulate", str(path)])
+    assert result.exit_code == 2
+    assert f"{path}:{line}: vehicle.overrides.wheelset.mass: unknown vehicle" in result.output
+
+
 def test_a_rule_across_fields_is_named_with_the_line_of_its_field(tmp_path: Path) -> None:
     # track_samples > 1 on ideal track is a rule of the mission model: the line given is the
     # field's own, not the mission's

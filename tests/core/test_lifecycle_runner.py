@@ -434,3 +434,19 @@ def test_a_worn_wheel_that_loses_its_rail_ends_the_life_as_a_divergence(
     monkeypatch.setattr(runner.loop, "step", lose_contact)
     with pytest.raises(LifecycleDivergence, match=r"worn hollow.*\+4\.6 mm"):
         runner.step(state)
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "field"),
+    [
+        # what the vehicle model refuses names the SPEC field that set it, not "vehicle"
+        ({"overrides": {"carbody_cg_height_m": -0.5}}, "vehicle.overrides.carbody_cg_height_m"),
+        ({"wheelbase_m": 20.0}, "vehicle.wheelbase_m"),
+        ({"bogie_pivot_distance_m": 2.0}, "vehicle.bogie_pivot_distance_m"),
+        ({"wheelbase_m": 3.0, "bogie_pivot_distance_m": 2.0}, "vehicle.wheelbase_m"),
+    ],
+)
+def test_a_vehicle_the_model_refuses_names_the_field(vehicle: dict[str, Any], field: str) -> None:
+    with pytest.raises(runner.SpecError) as raised:
+        runner.vehicle_from_spec({"base_preset": "etr500-like", **vehicle})
+    assert raised.value.field == field, raised.value

@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 from celery import Celery
 from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 
 from app.db.engine import make_engine, make_session_factory
 from app.db.migrate import upgrade
@@ -72,6 +73,10 @@ def _down(*_args: Any) -> None:
     raise OperationalError("SELECT", {}, ConnectionRefusedError("the database is down"))
 
 
+def _pool_exhausted(*_args: Any) -> None:
+    raise PoolTimeoutError("QueuePool limit of size 5 overflow 10 reached")
+
+
 def test_the_continuation_carries_the_iterations_done(worker: Worker) -> None:
     job = worker.new_job()
     assert worker.run(job, 0) == "continue"
@@ -99,10 +104,16 @@ def test_a_database_down_for_one_read_still_sends_the_continuation(
     assert worker.sent == [(SIMULATE_TASK, [job, 1])]
 
 
+@pytest.mark.parametrize("failure", [_down, _pool_exhausted], ids=["refused", "pool"])
 def test_a_database_that_stays_down_leaves_the_job_to_the_reaper(
-    worker: Worker, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+    worker: Worker,
+    monkeypatch: pytest.MonkeyPatch,
+    caplog: pytest.LogCaptureFixture,
+    failure: Any,
 ) -> None:
-    monkeypatch.setattr(tasks, "iterations_done", _down)
+    # any error the API answers 503 to (app.db.engine.database_unavailable), not only
+    # OperationalError: a pool with no connection free is one (a review)
+    monkeypatch.setattr(tasks, "iterations_done", failure)
     job = worker.new_job()
     assert worker.run(job, 0) == "continue"  # the iteration is committed: no error, no retry
     assert worker.sent == []

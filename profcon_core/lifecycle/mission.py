@@ -407,7 +407,7 @@ def weighted_to_case(run: DynamicsResult, case: MissionCase) -> DynamicsResult:
     rounded up to whole output steps: N + 1 rows over N steps. Each row stood for one output
     step of rolling (the rectangle rule, right for a window of rows, as the rig's steady
     part), which counted the rows at both ends in full: one output step more than the case
-    (its rows rolled 0.1 % more than the line on the Direttissima's cases, 0.4 % on
+    (its rows rolled 0.14 % more than the line on the Direttissima's cases, 0.27 % on
     quick.json's). Here the rows take the trapezoidal rule's weights, half at each end, scaled
     so that they roll the case's length: ``case.length_m / N`` each, half that at the ends
     (:attr:`~profcon_core.dynamics.simulate.DynamicsResult.row_distance_m`). [m]

@@ -157,6 +157,13 @@ def test_physically_absurd_specs_are_422(api: Api, mutate: Any, field: str) -> N
     assert field in [e["field"] for e in body["errors"]], body
 
 
+def _refused(api: Api, change: dict[str, Any]) -> dict[str, Any]:
+    """Return the 422 problem to quick.json changed by ``change`` (top-level keys)."""
+    spec = quick_spec()
+    spec.update(change)
+    return _problem(api.client.post("/api/v1/simulations", json=spec, headers=api.headers()), 422)
+
+
 @pytest.mark.parametrize(
     ("change", "field"),
     [
@@ -183,9 +190,7 @@ def test_what_only_the_core_can_check_is_422_at_submission(
     api: Api, change: dict[str, Any], field: str
 ) -> None:
     # refused at once, not queued to fail in a worker
-    spec = quick_spec()
-    spec.update(change)
-    body = _problem(api.client.post("/api/v1/simulations", json=spec, headers=api.headers()), 422)
+    body = _refused(api, change)
     assert [e["field"] for e in body["errors"]] == [field], body
     listed = api.client.get("/api/v1/simulations", headers=api.headers()).json()
     assert listed["items"] == []
@@ -236,9 +241,7 @@ def test_what_only_the_core_can_check_is_422_at_submission(
 def test_a_rule_across_fields_names_the_field_at_fault(
     api: Api, change: dict[str, Any], field: str
 ) -> None:
-    spec = quick_spec()
-    spec.update(change)
-    body = _problem(api.client.post("/api/v1/simulations", json=spec, headers=api.headers()), 422)
+    body = _refused(api, change)
     assert [e["field"] for e in body["errors"]] == [field], body
     assert body["detail"].startswith(f"{field}: "), body
 

@@ -229,32 +229,39 @@ def test_an_invalid_field_is_named_with_its_line(tmp_path: Path) -> None:
     assert f"{path}:{first_section}: mission.track.sections.0.length_m:" in result.output
 
 
-def test_a_key_with_a_dot_is_named_with_its_own_line(tmp_path: Path) -> None:
-    # the key stays one part of the path: split at its dot, the line was the object's
+@pytest.mark.parametrize(
+    ("change", "key", "says"),
+    [
+        # a key with a dot stays one part of the path: split at its dot, the line was the
+        # object's
+        (
+            {"vehicle": {"base_preset": "etr500-like", "overrides": {"wheelset.mass": 1.0}}},
+            '"wheelset.mass"',
+            "vehicle.overrides.wheelset.mass: unknown vehicle",
+        ),
+        # track_samples > 1 on ideal track is a rule of the mission model: the line given is
+        # the field's own, not the mission's
+        (
+            {"mission": {"irregularities": "none", "track_samples": 2}},
+            '"track_samples"',
+            "mission.track_samples: track_samples > 1 needs",
+        ),
+    ],
+    ids=["key-with-a-dot", "rule-across-fields"],
+)
+def test_a_field_is_named_with_its_own_line(
+    tmp_path: Path, change: dict[str, Any], key: str, says: str
+) -> None:
     spec = json.loads((REPO / "examples" / "quick.json").read_text())
-    spec["vehicle"] = {"base_preset": "etr500-like", "overrides": {"wheelset.mass": 1.0}}
-    path = tmp_path / "dotted.json"
+    for name, value in change.items():
+        spec[name] = {**spec[name], **value} if name == "mission" else value
+    path = tmp_path / "spec.json"
     text = json.dumps(spec, indent=2)
     path.write_text(text)
-    line = 1 + next(i for i, row in enumerate(text.splitlines()) if '"wheelset.mass"' in row)
+    line = 1 + next(i for i, row in enumerate(text.splitlines()) if key in row)
     result = runner.invoke(cli, ["simulate", str(path)])
     assert result.exit_code == 2
-    assert f"{path}:{line}: vehicle.overrides.wheelset.mass: unknown vehicle" in result.output
-
-
-def test_a_rule_across_fields_is_named_with_the_line_of_its_field(tmp_path: Path) -> None:
-    # track_samples > 1 on ideal track is a rule of the mission model: the line given is the
-    # field's own, not the mission's
-    spec = json.loads((REPO / "examples" / "quick.json").read_text())
-    spec["mission"]["irregularities"] = "none"
-    spec["mission"]["track_samples"] = 2
-    path = tmp_path / "ideal.json"
-    text = json.dumps(spec, indent=2)
-    path.write_text(text)
-    line = 1 + next(i for i, row in enumerate(text.splitlines()) if '"track_samples"' in row)
-    result = runner.invoke(cli, ["simulate", str(path)])
-    assert result.exit_code == 2
-    assert f"{path}:{line}: mission.track_samples: track_samples > 1 needs" in result.output
+    assert f"{path}:{line}: {says}" in result.output
 
 
 @pytest.mark.parametrize(

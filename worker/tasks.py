@@ -9,8 +9,6 @@ published (broker down) is left to the reaper: the committed row says the job is
 
 from __future__ import annotations
 
-import logging
-import time
 from typing import Any
 
 from celery import Celery, signals
@@ -25,14 +23,11 @@ from app.jobs.execute import (
     JobLimits,
     Outcome,
     fail_job,
-    iterations_done,
     new_worker_id,
     run_iteration,
 )
 from app.jobs.runner import make_runner
 from app.settings import Settings
-
-log = logging.getLogger("profcon.worker")
 
 MAX_RETRIES = 5
 
@@ -54,36 +49,6 @@ def _after_fork(**_kwargs: Any) -> None:
     """Give a forked pool process its own connections (SQLAlchemy's multiprocessing recipe)."""
     for engine, _ in _ENGINES.values():
         engine.dispose(close=False)  # forget the parent's pool; never close its sockets
-
-
-CONTINUATION_READ_DELAYS_S = (0.5, 1.0, 2.0)
-"""Waits between the reads of a committed job's iteration count that the database refuses."""
-
-
-def _committed_iterations(factory: sessionmaker[Session], job_id: str) -> int | None:
-    """Return the iterations ``job_id`` has committed, or None if the database stays down.
-
-    The continuation's message carries the count (``after_iteration``). The task's own retry
-    cannot stand in for a failed read: it would run again with the count the job has moved
-    past, a no-op that sends nothing. So the read is tried a few times here, and if the
-    database is still down the job is left to the reaper, as when the broker is down.
-    """
-    for delay in (*CONTINUATION_READ_DELAYS_S, None):
-        try:
-            return iterations_done(factory, job_id)
-        except (DBAPIError, PoolTimeoutError) as error:
-            if not database_unavailable(error):
-                raise
-            if delay is None:
-                log.warning(
-                    "job %s: database unreachable after its iteration (%r); a reaper will "
-                    "dispatch it again",
-                    job_id,
-                    getattr(error, "orig", None) or error,
-                )
-                return None
-            time.sleep(delay)
-    return None  # not reached: the last pass returns
 
 
 def register(app: Celery, settings: Settings) -> None:
@@ -115,7 +80,7 @@ def register(app: Celery, settings: Settings) -> None:
         """
         factory = _factory(url)
         try:
-            outcome = run_iteration(
+            result = run_iteration(
                 factory,
                 runner,
                 job_id,
@@ -138,9 +103,7 @@ def register(app: Celery, settings: Settings) -> None:
                 fail_job(factory, job_id, problem)
                 return "failed"
             raise self.retry(exc=error, countdown=min(30, 2**self.request.retries)) from error
-        if outcome is Outcome.CONTINUE:
+        if result.outcome is Outcome.CONTINUE:
             # the iteration is committed; if the broker is down the reaper sends this again
-            done = _committed_iterations(factory, job_id)
-            if done is not None:
-                send_simulate(app, job_id, settings.celery_queue, after_iteration=done)
-        return str(outcome)
+            send_simulate(app, job_id, settings.celery_queue, after_iteration=result.committed)
+        return str(result.outcome)

@@ -51,6 +51,20 @@ class Outcome(StrEnum):
 
 
 @dataclass(frozen=True)
+class IterationResult:
+    """What one call of :func:`run_iteration` did, and the iterations it left committed.
+
+    ``committed``: the job's iteration count as this call's commit wrote it (the one a
+    continuation carries); None when the call committed no iteration (SKIPPED, LOST, or a job
+    cancelled before its step or failed in it). Known at the commit, so the worker does not
+    read it back, a read that could fail after the iteration had committed.
+    """
+
+    outcome: Outcome
+    committed: int | None = None
+
+
+@dataclass(frozen=True)
 class JobLimits:
     """Lease length [s] and the attempt cap of one iteration."""
 
@@ -207,7 +221,7 @@ def run_iteration(
     worker_id: str | None = None,
     limits: JobLimits = DEFAULT_LIMITS,
     after_iteration: int | None = None,
-) -> Outcome:
+) -> IterationResult:
     """Claim ``job_id``, run one iteration with ``runner`` and commit it.
 
     Parameters
@@ -229,14 +243,15 @@ def run_iteration(
 
     Returns
     -------
-    Outcome
-        CONTINUE when more iterations remain (enqueue the continuation), DONE when the job
-        became terminal, SKIPPED or LOST when this delivery had nothing to do.
+    IterationResult
+        Its outcome is CONTINUE when more iterations remain (enqueue the continuation, after
+        ``committed`` iterations), DONE when the job became terminal, SKIPPED or LOST when this
+        delivery had nothing to do.
     """
     worker_id = worker_id or new_worker_id()
     if not claim(factory, job_id, worker_id, limits, after_iteration=after_iteration):
         log.info("job %s not claimable (duplicate delivery or live lease); skipped", job_id)
-        return Outcome.SKIPPED
+        return IterationResult(Outcome.SKIPPED)
     with factory() as session:
         job = session.get(Simulation, job_id)
         assert job is not None
@@ -245,7 +260,7 @@ def run_iteration(
         resume = job.resume_requested and blob is not None
     if cancel:
         _finish(factory, job_id, worker_id, status="cancelled", reason="cancelled")
-        return Outcome.DONE
+        return IterationResult(Outcome.DONE)
     if attempt > limits.max_attempts:
         problem = {
             "type": "/problems/attempts-exhausted",
@@ -255,7 +270,7 @@ def run_iteration(
             f"completing (cap {limits.max_attempts}): workers died or the database failed",
         }
         _finish(factory, job_id, worker_id, status="failed", error=problem)
-        return Outcome.DONE
+        return IterationResult(Outcome.DONE)
     started = time.perf_counter()
     try:
         with _Heartbeat(factory, job_id, worker_id, limits.lease_seconds):
@@ -271,7 +286,7 @@ def run_iteration(
                 reason = runner.finished(state)
     except RunnerError as error:
         _finish(factory, job_id, worker_id, status="failed", error=error.problem)
-        return Outcome.DONE
+        return IterationResult(Outcome.DONE)
     except (ArithmeticError, ValueError, TypeError, KeyError, IndexError) as error:
         problem = {
             "type": "/problems/simulation-error",
@@ -280,7 +295,7 @@ def run_iteration(
             "detail": f"iteration {iteration + 1} failed: {type(error).__name__}: {error}",
         }
         _finish(factory, job_id, worker_id, status="failed", error=problem)
-        return Outcome.DONE
+        return IterationResult(Outcome.DONE)
     wall = time.perf_counter() - started
     return _commit(
         factory,
@@ -310,7 +325,7 @@ def _commit(
     reason: str | None,
     *,
     resumed: tuple[str | None, str | None] | None = None,
-) -> Outcome:
+) -> IterationResult:
     """Write the iteration (state, history row, snapshot) if this worker still holds the lease.
 
     ``resumed``: for the first iteration of an extended job, ``(reason, wheel)`` with what the
@@ -349,7 +364,7 @@ def _commit(
         if getattr(result, "rowcount", 0) != 1:
             session.rollback()
             log.warning("job %s: lease lost during iteration %d", job_id, old_iteration + 1)
-            return Outcome.LOST
+            return IterationResult(Outcome.LOST)
         if resumed is not None:
             last = session.scalar(
                 select(IterationRecord).where(
@@ -388,8 +403,9 @@ def _commit(
                 .execution_options(synchronize_session=False)
             )
             if getattr(cancelled, "rowcount", 0) == 1:
-                return Outcome.DONE
-    return Outcome.DONE if reason is not None else Outcome.CONTINUE
+                return IterationResult(Outcome.DONE, values["iteration"])
+    outcome = Outcome.DONE if reason is not None else Outcome.CONTINUE
+    return IterationResult(outcome, values["iteration"])
 
 
 def claimable_ids(
@@ -458,13 +474,6 @@ def _records(factory: sessionmaker[Session], job_id: str) -> list[dict[str, Any]
             .order_by(IterationRecord.iteration)
         )
         return [dict(row) for row in rows]
-
-
-def iterations_done(factory: sessionmaker[Session], job_id: str) -> int | None:
-    """Return how many iterations ``job_id`` has committed (None if there is no such job)."""
-    with factory() as session:
-        done = session.scalar(select(Simulation.iteration).where(Simulation.id == job_id))
-    return None if done is None else int(done)
 
 
 def fail_job(factory: sessionmaker[Session], job_id: str, problem: dict[str, Any]) -> None:

@@ -64,7 +64,8 @@ def run_in_child(
     factory = _CHILD_ENGINES[database_url][1]
     runner = make_runner(runner_name, fake_step_seconds=fake_step_seconds, threads=threads)
     limits = JobLimits(lease_seconds=lease_seconds, max_attempts=max_attempts)
-    return str(run_iteration(factory, runner, job_id, worker_id=new_worker_id(), limits=limits))
+    result = run_iteration(factory, runner, job_id, worker_id=new_worker_id(), limits=limits)
+    return str(result.outcome)
 
 
 PARENT_POLL_SECONDS = 2.0
@@ -227,7 +228,7 @@ class LocalDispatcher:
             )
 
             def one_iteration() -> str:
-                return str(run_iteration(self._factory, runner, job_id, limits=self.limits))
+                return str(run_iteration(self._factory, runner, job_id, limits=self.limits).outcome)
 
             future = self._pool.submit(one_iteration)
         self._in_flight[job_id] = future

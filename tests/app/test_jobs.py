@@ -17,11 +17,11 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.db.engine import make_engine, make_session_factory
 from app.db.models import IterationRecord, Owner, Simulation, Snapshot, utcnow
 from app.jobs.execute import (
+    IterationResult,
     JobLimits,
     Outcome,
     claim,
     expired_lease_ids,
-    iterations_done,
     pack_state,
     run_iteration,
     stranded_jobs,
@@ -66,7 +66,7 @@ def _run_to_end(factory: sessionmaker[Session], job_id: str) -> list[Outcome]:
     outcomes = []
     runner = FakeRunner()
     for _ in range(50):
-        outcome = run_iteration(factory, runner, job_id)
+        outcome = run_iteration(factory, runner, job_id).outcome
         outcomes.append(outcome)
         if outcome is Outcome.DONE:
             break
@@ -91,7 +91,7 @@ def test_duplicate_delivery_does_nothing(factory: Any) -> None:
     job = _add_job(factory)
     _run_to_end(factory, job)
     before = _history(factory, job)
-    assert run_iteration(factory, FakeRunner(), job) is Outcome.SKIPPED
+    assert run_iteration(factory, FakeRunner(), job).outcome is Outcome.SKIPPED
     assert _history(factory, job) == before
 
 
@@ -100,12 +100,15 @@ def test_a_message_for_an_iteration_already_run_does_nothing(factory: Any) -> No
     # that runs first moves the job on, the other finds it moved and starts no second chain of
     # continuations (a review counted 8 messages queued for 2 jobs, each duplicate a chain).
     job = _add_job(factory)
-    assert run_iteration(factory, FakeRunner(), job, after_iteration=0) is Outcome.CONTINUE
-    assert iterations_done(factory, job) == 1
-    assert run_iteration(factory, FakeRunner(), job, after_iteration=0) is Outcome.SKIPPED
+    first = run_iteration(factory, FakeRunner(), job, after_iteration=0)
+    assert first == IterationResult(Outcome.CONTINUE, committed=1)  # what the message carries
+    assert run_iteration(factory, FakeRunner(), job, after_iteration=0) == IterationResult(
+        Outcome.SKIPPED, committed=None
+    )
     assert [h[0] for h in _history(factory, job)] == [1]
-    assert run_iteration(factory, FakeRunner(), job, after_iteration=1) is Outcome.CONTINUE
-    assert iterations_done(factory, "sim_none") is None
+    second = run_iteration(factory, FakeRunner(), job, after_iteration=1)
+    assert second == IterationResult(Outcome.CONTINUE, committed=2)
+    assert [h[0] for h in _history(factory, job)] == [1, 2]
 
 
 def test_a_waiting_job_is_sent_again_once_per_idle_period(factory: Any) -> None:
@@ -113,7 +116,7 @@ def test_a_waiting_job_is_sent_again_once_per_idle_period(factory: Any) -> None:
     # iterations it has done, and stamped, so the next sweep leaves it until it idles again;
     # every 10 s sweep had re-sent every waiting job.
     job = _add_job(factory)
-    assert run_iteration(factory, FakeRunner(), job) is Outcome.CONTINUE
+    assert run_iteration(factory, FakeRunner(), job).outcome is Outcome.CONTINUE
     long_ago = utcnow() - dt.timedelta(seconds=600)
     with factory.begin() as session:
         session.execute(update(Simulation).where(Simulation.id == job).values(updated_at=long_ago))
@@ -128,7 +131,7 @@ def test_a_waiting_job_is_sent_again_once_per_idle_period(factory: Any) -> None:
         )
     assert stranded_jobs(factory, idle_seconds=60) == [(job, 1)]
     assert stranded_jobs(factory, idle_seconds=60) == []
-    assert run_iteration(factory, FakeRunner(), job, after_iteration=1) is Outcome.CONTINUE
+    assert run_iteration(factory, FakeRunner(), job, after_iteration=1).outcome is Outcome.CONTINUE
 
 
 def test_live_lease_blocks_a_second_claim(factory: Any) -> None:
@@ -136,7 +139,7 @@ def test_live_lease_blocks_a_second_claim(factory: Any) -> None:
     limits = JobLimits(lease_seconds=60)
     assert claim(factory, job, "worker-a", limits)
     assert not claim(factory, job, "worker-b", limits)
-    assert run_iteration(factory, FakeRunner(), job) is Outcome.SKIPPED
+    assert run_iteration(factory, FakeRunner(), job).outcome is Outcome.SKIPPED
 
 
 def test_expired_lease_is_taken_over_and_history_is_unchanged(factory: Any) -> None:
@@ -144,7 +147,7 @@ def test_expired_lease_is_taken_over_and_history_is_unchanged(factory: Any) -> N
     _run_to_end(factory, reference)
     job = _add_job(factory, "sim_killed")
     runner = FakeRunner()
-    assert run_iteration(factory, runner, job) is Outcome.CONTINUE
+    assert run_iteration(factory, runner, job).outcome is Outcome.CONTINUE
     # A worker claims iteration 2 and dies: its lease is in the past now.
     assert claim(factory, job, "dead-worker", JobLimits())
     with factory.begin() as session:
@@ -171,7 +174,7 @@ def test_a_worker_that_lost_its_lease_cannot_write(factory: Any) -> None:
                 )
             return super().step(state)
 
-    assert run_iteration(factory, Slow(), job) is Outcome.LOST
+    assert run_iteration(factory, Slow(), job).outcome is Outcome.LOST
     assert _history(factory, job) == []
 
 
@@ -307,12 +310,12 @@ def test_state_round_trips_bit_for_bit() -> None:
 
 def test_cancel_flag_is_honoured_between_iterations(factory: Any) -> None:
     job = _add_job(factory)
-    assert run_iteration(factory, FakeRunner(), job) is Outcome.CONTINUE
+    assert run_iteration(factory, FakeRunner(), job).outcome is Outcome.CONTINUE
     with factory.begin() as session:
         session.execute(
             update(Simulation).where(Simulation.id == job).values(cancel_requested=True)
         )
-    assert run_iteration(factory, FakeRunner(), job) is Outcome.DONE
+    assert run_iteration(factory, FakeRunner(), job).outcome is Outcome.DONE
     with factory() as session:
         row = session.get(Simulation, job)
         assert (row.status, row.iteration) == ("cancelled", 1)
@@ -329,7 +332,7 @@ def test_attempt_cap_fails_the_job_with_a_problem(factory: Any) -> None:
                 .where(Simulation.id == job)
                 .values(lease_expires_at=utcnow() - dt.timedelta(seconds=1))
             )
-    assert run_iteration(factory, FakeRunner(), job, limits=limits) is Outcome.DONE
+    assert run_iteration(factory, FakeRunner(), job, limits=limits).outcome is Outcome.DONE
     with factory() as session:
         row = session.get(Simulation, job)
         assert row.status == "failed"
@@ -338,7 +341,7 @@ def test_attempt_cap_fails_the_job_with_a_problem(factory: Any) -> None:
 
 def test_runner_error_fails_the_job_without_retry(factory: Any) -> None:
     job = _add_job(factory, name="fake:fail")
-    assert run_iteration(factory, FakeRunner(), job) is Outcome.DONE
+    assert run_iteration(factory, FakeRunner(), job).outcome is Outcome.DONE
     with factory() as session:
         row = session.get(Simulation, job)
         assert row.status == "failed" and row.error["title"] == "Fake failure"
@@ -359,7 +362,7 @@ def test_real_runner_says_the_lifecycle_loop_is_not_implemented(
     # a worker whose install lacks the loop module fails the job with a problem, not a crash
     monkeypatch.setattr(importlib, "import_module", no_loop)
     job = _add_job(factory)
-    assert run_iteration(factory, LifecycleRunner(), job) is Outcome.DONE
+    assert run_iteration(factory, LifecycleRunner(), job).outcome is Outcome.DONE
     with factory() as session:
         row = session.get(Simulation, job)
     assert row.status == "failed"
@@ -373,7 +376,7 @@ def test_a_diverging_simulation_fails_at_once_with_the_loops_message(factory: An
     # diverges the same way, so the job must fail on its first claim, naming the divergence,
     # not after the attempts cap as if its workers had died (a review found it so)
     job = _add_job(factory, numerics={"step_s": 0.01, "output_step_s": 0.02})
-    assert run_iteration(factory, LifecycleRunner(), job) is Outcome.DONE
+    assert run_iteration(factory, LifecycleRunner(), job).outcome is Outcome.DONE
     with factory() as session:
         row = session.get(Simulation, job)
     assert row.status == "failed" and row.attempt == 1, (row.status, row.attempt)
@@ -422,7 +425,7 @@ def test_the_embedded_pool_gives_each_iteration_the_job_threads(
         return FakeRunner()
 
     monkeypatch.setattr(local, "make_runner", make)
-    monkeypatch.setattr(local, "run_iteration", lambda *a, **k: Outcome.DONE)
+    monkeypatch.setattr(local, "run_iteration", lambda *a, **k: IterationResult(Outcome.DONE))
     submitted: list[tuple[Any, tuple[Any, ...], dict[str, Any]]] = []
 
     class Pool:

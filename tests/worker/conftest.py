@@ -271,7 +271,7 @@ def reference_history(factory: Any, spec: dict[str, Any]) -> list[tuple[int, flo
         session.add(Owner(id="own_ref", name="reference"))
         session.flush()
         session.add(Simulation(id="sim_ref", owner_id="own_ref", spec=document, status="queued"))
-    while run_iteration(factory, FakeRunner(), "sim_ref") is not Outcome.DONE:
+    while run_iteration(factory, FakeRunner(), "sim_ref").outcome is not Outcome.DONE:
         pass
     return history_of(factory, "sim_ref")
 

@@ -10,12 +10,14 @@ from typing import Any
 import pytest
 from celery import Celery
 from sqlalchemy.exc import OperationalError
-from sqlalchemy.exc import TimeoutError as PoolTimeoutError
+from sqlalchemy.orm import Session, sessionmaker
 
 from app.db.engine import make_engine, make_session_factory
 from app.db.migrate import upgrade
 from app.db.models import Owner, Simulation
+from app.jobs import execute
 from app.jobs.dispatch import SIMULATE_TASK
+from app.jobs.execute import IterationResult
 from app.spec import parse_spec
 from tests.app.conftest import make_settings, quick_spec
 from worker import tasks
@@ -64,7 +66,6 @@ def worker(module_worker: Worker, monkeypatch: pytest.MonkeyPatch) -> Iterator[W
     monkeypatch.setattr(
         module_worker.app, "send_task", lambda name, args, **_: sent.append((name, list(args)))
     )
-    monkeypatch.setattr(tasks, "CONTINUATION_READ_DELAYS_S", (0.0, 0.0))
     yield module_worker
     sent.clear()
 
@@ -73,48 +74,46 @@ def _down(*_args: Any) -> None:
     raise OperationalError("SELECT", {}, ConnectionRefusedError("the database is down"))
 
 
-def _pool_exhausted(*_args: Any) -> None:
-    raise PoolTimeoutError("QueuePool limit of size 5 overflow 10 reached")
-
-
 def test_the_continuation_carries_the_iterations_done(worker: Worker) -> None:
     job = worker.new_job()
     assert worker.run(job, 0) == "continue"
     assert worker.sent == [(SIMULATE_TASK, [job, 1])]
 
 
-def test_a_database_down_for_one_read_still_sends_the_continuation(
+class DownAfterCommit:
+    """A session factory whose database goes down once the iteration has committed."""
+
+    def __init__(self, factory: sessionmaker[Session]) -> None:
+        self.factory = factory
+        self.down = False
+
+    def __call__(self) -> Session:
+        if self.down:
+            _down()
+        return self.factory()
+
+    def begin(self) -> Any:
+        if self.down:
+            _down()
+        return self.factory.begin()
+
+
+def test_the_continuation_needs_no_database_after_the_commit(
     worker: Worker, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # the read after the commit used to raise out of the task: the job then waited for the
-    # reaper's next pass, and the worker logged a traceback for a committed iteration
-    calls = {"n": 0}
-    read = tasks.iterations_done
+    # the count was read back after the commit, a read that could fail with the iteration
+    # committed: the job then waited for the reaper (session 20); the commit gives it now
+    guarded = DownAfterCommit(tasks._factory(worker.url))
+    commit = execute._commit
 
-    def flaky(*args: Any) -> int | None:
-        calls["n"] += 1
-        if calls["n"] == 1:
-            _down()
-        return read(*args)
+    def commit_then_down(*args: Any, **kwargs: Any) -> IterationResult:
+        result = commit(*args, **kwargs)
+        guarded.down = True
+        return result
 
-    monkeypatch.setattr(tasks, "iterations_done", flaky)
+    monkeypatch.setattr(tasks, "_factory", lambda _url: guarded)
+    monkeypatch.setattr(execute, "_commit", commit_then_down)
     job = worker.new_job()
     assert worker.run(job, 0) == "continue"
-    assert calls["n"] == 2
+    assert guarded.down
     assert worker.sent == [(SIMULATE_TASK, [job, 1])]
-
-
-@pytest.mark.parametrize("failure", [_down, _pool_exhausted], ids=["refused", "pool"])
-def test_a_database_that_stays_down_leaves_the_job_to_the_reaper(
-    worker: Worker,
-    monkeypatch: pytest.MonkeyPatch,
-    caplog: pytest.LogCaptureFixture,
-    failure: Any,
-) -> None:
-    # any error the API answers 503 to (app.db.engine.database_unavailable), not only
-    # OperationalError: a pool with no connection free is one (a review)
-    monkeypatch.setattr(tasks, "iterations_done", failure)
-    job = worker.new_job()
-    assert worker.run(job, 0) == "continue"  # the iteration is committed: no error, no retry
-    assert worker.sent == []
-    assert "a reaper will dispatch it again" in caplog.text

@@ -765,6 +765,16 @@ def simulate_case(
 _PROBE_M = 20.0
 
 
+def _probe_rows(speed_m_per_s: float, output_step_s: float) -> int:
+    """Output rows the steadiness check spans: about :data:`_PROBE_M` of track, at least one.
+
+    At least one, so that the check compares two rows: where one output step rolls more than
+    twice the probe length, the rounding gave none, and a single row compared with itself
+    declared any state steady.
+    """
+    return max(1, int(round(_PROBE_M / speed_m_per_s / output_step_s)))
+
+
 def _tail(pieces: list[DynamicsResult], rows: int) -> DynamicsResult | None:
     """Return the last ``rows`` output rows of the integrated pieces (contact only)."""
     blocks = []
@@ -838,7 +848,7 @@ def _run_with_shortcut(
         t_resume = math.floor(d_b / v / out_dt) * out_dt
         if t_check <= t + 2.0 * _PROBE_M / v or t_resume <= t_check:
             continue
-        probe_rows = int(round(_PROBE_M / v / out_dt))
+        probe_rows = _probe_rows(v, out_dt)
         steady = False
         target = t_check
         while target < t_resume:

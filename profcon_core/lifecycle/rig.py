@@ -253,6 +253,7 @@ class RollerRigMission(MissionSettings):
             wheelset_lateral_m=run.wheelset_lateral_m[tail],
             angle_of_attack_rad=run.angle_of_attack_rad[tail],
             wheelset_shift_m=run.wheelset_shift_m[tail],
+            row_distance_m=None,  # the rectangle rule, which `share` is sized on
             share=share * self.cycle_length_km * 1000.0 / (rows * rolled_per_row_m),
         )
 

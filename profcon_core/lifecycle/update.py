@@ -153,7 +153,18 @@ class SmoothingUpdater:
         took up to 10 % of an update's area away. The moving average's sampling and the clip
         of the undershoots (which added 0.1-0.8 % per update on the rig) are then balanced
         by one factor, so the removed area is the deposited one.
+
+        Raises
+        ------
+        ValueError
+            If the increment is negative anywhere: wear only removes material, and the area
+            factor of a partly negative increment could turn the removal into a deposit.
         """
+        lowest = float(np.min(increment_mm)) if np.size(increment_mm) else 0.0
+        if lowest < 0.0:
+            raise ValueError(
+                f"increment_mm must be >= 0 (wear only removes material), got {lowest!r}"
+            )
         widths = np.diff(control_volume_edges(s_mm))
         smoothed = triangular_average(s_mm, increment_mm, self.moving_average_window_mm)
         if self.smoothing_cutoff_mm > 0.0 and np.any(smoothed != 0.0):

@@ -245,6 +245,17 @@ def test_steady_curving_shortcut_matches_full_integration() -> None:
     assert_allclose(proxy_short, proxy_full, rtol=2e-2)
 
 
+def test_the_shortcut_compares_rows_whatever_the_output_step() -> None:
+    # about 20 m of track, and never fewer than one row past the first: at 45 m/s with a 1 s
+    # output step the rounding gave none, and one row compared with itself was "steady"
+    # (a review skipped 1755 m of a case so, with no probe at all)
+    from profcon_core.dynamics.simulate import _probe_rows
+
+    assert _probe_rows(50.0, 0.02) == 20
+    assert _probe_rows(45.0, 1.0) == 1
+    assert _probe_rows(10.0, 0.5) == 4
+
+
 def test_active_contacts_flattens_every_recorded_contact() -> None:
     # the flat view for the local contact analysis has one entry per active contact and row,
     # weighted by the distance rolled per output step (v × output step)

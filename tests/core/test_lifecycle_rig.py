@@ -272,6 +272,18 @@ def test_steady_wear_scales_with_the_distance_run() -> None:
         assert_allclose(longer.wheels[name].mass_g, wear_one.wheels[name].mass_g, rtol=1e-6)
 
 
+def test_the_steady_part_is_weighed_by_the_rectangle_rule_it_is_sized_on() -> None:
+    # its share assumes output step × speed per row; weights a run brought along (a track
+    # case's trapezoid) were left unsliced, and active_contacts refused their shape (a review)
+    mission = _mission()
+    run = mission.run_conditions(_new_state(mission))[0]
+    weighted = dataclasses.replace(run, row_distance_m=np.full(run.contact.shape[0], 1.0))
+    part = mission.steady_part(weighted, 0.5)
+    assert part.row_distance_m is None
+    rolled = part.active_contacts()["distance_rolled_m"]
+    assert_allclose(rolled, part.output_step_s * part.speed_m_per_s)
+
+
 def test_mirrored_conditions_wear_the_wheels_mirror_wise() -> None:
     # S1002 on UIC60 is a mirror-symmetric pair (the geometry adapter keeps it to 1e-6 mm,
     # tests/core/test_dynamics_wheelset.py): a condition and its mirror image (loads swapped,

@@ -121,9 +121,15 @@ def test_a_profile_ripple_that_the_wear_levels_decays_through_the_updates() -> N
     # the earlier filter: the flat 2 mm window, then the same smoothing spline
     spline_only = SmoothingUpdater(moving_average_window_mm=0.0)
     r, r_flat = ripple.copy(), ripple.copy()
+
+    def wear(ripple_now: np.ndarray) -> np.ndarray:
+        # none where the ripple sinks below -w0 / beta: wear only removes material (the
+        # updater refuses a negative increment), and the growing flat-window waves get there
+        return np.maximum(0.05 + 2.0 * ripple_now, 0.0)
+
     for _ in range(200):
-        r = r - updater.smooth(s, 0.05 + 2.0 * r) + 0.05
-        r_flat = r_flat - spline_only.smooth(s, moving_average(s, 0.05 + 2.0 * r_flat, 2.0)) + 0.05
+        r = r - updater.smooth(s, wear(r)) + 0.05
+        r_flat = r_flat - spline_only.smooth(s, moving_average(s, wear(r_flat), 2.0)) + 0.05
     start = np.max(np.abs(ripple[inner]))
     assert np.max(np.abs(r[inner])) < 0.75 * start
     assert np.max(np.abs(r_flat[inner])) > 2.0 * start
@@ -157,3 +163,14 @@ def test_the_update_removes_the_deposited_area(spacing: str) -> None:
     _, removed = SmoothingUpdater()(points, deposit)
     assert np.dot(widths, removed) == pytest.approx(np.dot(widths, deposit), rel=1e-12)
     assert np.all(removed >= 0.0)
+
+
+def test_a_negative_increment_is_refused() -> None:
+    # the area factor of a partly negative increment can turn the removal into a deposit: a
+    # review's spike of 1 among twenty points of -0.1 came out at -0.72 mm, an area of
+    # -1.73 mm² (the loop refuses negative deposits before; this is the updater's own guard)
+    s = np.linspace(0.0, 20.0, 21)
+    increment = np.full(21, -0.1)
+    increment[10] = 1.0
+    with pytest.raises(ValueError, match="increment_mm must be >= 0"):
+        SmoothingUpdater().smooth(s, increment)

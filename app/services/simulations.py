@@ -99,7 +99,8 @@ def _resolve(session: Session, owner_id: str, spec: SimulationSpec) -> dict[str,
         SimulationSpec.model_validate(document)
     except ValidationError as error:
         first = error.errors()[0]
-        field = field_path(problem_loc(first)) if problem_loc(first) else "(document)"
+        loc = problem_loc(first)
+        field = field_path(loc) if loc else "(document)"
         raise validation(
             field, f"{problem_message(first)} (in a stored definition it refers to)"
         ) from error
@@ -287,7 +288,8 @@ def extend(
         extended_spec = SimulationSpec.model_validate({**row.spec, "stop": new_stop})
     except ValidationError as error:  # the new rules with the job's (a rule across fields)
         first = error.errors()[0]
-        field = field_path(problem_loc(first)) if problem_loc(first) else "stop"
+        loc = problem_loc(first)
+        field = field_path(loc) if loc else "stop"
         raise validation(field, problem_message(first)) from error
     spec = extended_spec.model_dump(mode="json")
     try:  # as at submission: a limit the new wheel already breaks, say
